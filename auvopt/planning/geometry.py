@@ -1,0 +1,167 @@
+"""Path geometry of SPEC §3–4 in plain numpy: the readable reference implementation.
+
+Everything is vectorised over a population of paths and over segments and obstacles
+(broadcasting, no Python loop).  The fast compiled kernel in :mod:`auvopt.planning.kernel`
+implements the same formulas and is tested against this module.
+
+Shapes: ``W`` is ``(N, n + 2, 3)`` — N paths of n + 2 waypoints (start and goal included),
+NED metres.  Segments ``s_i = P(i+1) - P(i)``, i = 0…n.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "FEASIBILITY_TOL",
+    "PathTerms",
+    "box_inside_length",
+    "path_terms",
+    "segment_angles",
+    "sphere_inside_length",
+    "wrap_angle",
+]
+
+FEASIBILITY_TOL = 1e-9
+"""A path is feasible when its total violation V is at most this (SPEC §4), everywhere."""
+
+
+class PathTerms(NamedTuple):
+    """Raw per-path terms of SPEC §4 (each of shape ``(N,)``)."""
+
+    length: np.ndarray
+    """L = sum of segment lengths (m)."""
+    smoothness: np.ndarray
+    """F2 = (1/n) sum (|dpsi_i| + |dtheta_i|) / pi."""
+    collision_length: np.ndarray
+    """Sum over segments and inflated obstacles of the length inside (m); V_O = this / L_SE."""
+    v_psi: np.ndarray
+    """V_psi = sum max(0, |dpsi_i| - psi_max) (rad)."""
+    v_theta: np.ndarray
+    """V_theta = sum max(0, |theta_i| - theta_max) (rad)."""
+
+
+def wrap_angle(a):
+    """Wrap angles into (-pi, pi]."""
+    return a - 2.0 * np.pi * np.ceil((a - np.pi) / (2.0 * np.pi))
+
+
+def sphere_inside_length(A, B, centers, radii):
+    """Length of each segment ``A -> B`` inside each open sphere.
+
+    ``A``, ``B``: ``(..., 3)``; ``centers`` ``(k, 3)``, ``radii`` ``(k,)``.  Returns ``(..., k)``:
+    the chord of the segment clipped to the sphere (0 for a tangent or a miss).
+    """
+    D = (B - A)[..., None, :]
+    M = A[..., None, :] - centers
+    a = np.sum(D * D, axis=-1)
+    b = np.sum(D * M, axis=-1)
+    c = np.sum(M * M, axis=-1) - radii**2
+    disc = b * b - a * c
+    ok = (disc > 0.0) & (a > 0.0)
+    safe_a = np.where(ok, a, 1.0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    t1 = np.clip((-b - root) / safe_a, 0.0, 1.0)
+    t2 = np.clip((-b + root) / safe_a, 0.0, 1.0)
+    return np.where(ok, (t2 - t1) * np.sqrt(a), 0.0)
+
+
+def box_inside_length(A, B, lower, upper):
+    """Length of each segment ``A -> B`` inside each open axis-aligned box (slab method).
+
+    ``A``, ``B``: ``(..., 3)``; ``lower``, ``upper`` ``(m, 3)``.  Returns ``(..., m)``.  A segment
+    lying in a face plane is outside the open box (length 0).
+    """
+    A = A[..., None, :]
+    D = (B[..., None, :] - A) + np.zeros_like(lower)
+    moving = D != 0.0
+    safe_d = np.where(moving, D, 1.0)
+    t_a = (lower - A) / safe_d
+    t_b = (upper - A) / safe_d
+    inside_slab = (A > lower) & (A < upper)
+    t_enter = np.where(moving, np.minimum(t_a, t_b), np.where(inside_slab, -np.inf, np.inf))
+    t_exit = np.where(moving, np.maximum(t_a, t_b), np.where(inside_slab, np.inf, -np.inf))
+    t0 = np.clip(np.max(t_enter, axis=-1), 0.0, 1.0)
+    t1 = np.clip(np.min(t_exit, axis=-1), 0.0, 1.0)
+    return np.maximum(t1 - t0, 0.0) * np.linalg.norm(D, axis=-1)
+
+
+def segment_angles(W):
+    """Heading ``psi_i`` and pitch ``theta_i`` of every segment, shapes ``(N, n + 1)``.
+
+    ``psi = atan2(dy, dx)``; ``theta = atan2(-dz, hypot(dx, dy))`` (nose-up positive, z down).
+    A segment of zero horizontal length takes the previous segment's heading (the first: 0).
+    """
+    S = np.diff(W, axis=1)
+    horizontal = np.hypot(S[..., 0], S[..., 1])
+    psi = np.arctan2(S[..., 1], S[..., 0])
+    has_heading = horizontal > 0.0
+    idx = np.where(has_heading, np.arange(psi.shape[-1]), -1)
+    idx = np.maximum.accumulate(idx, axis=-1)
+    psi = np.where(idx >= 0, np.take_along_axis(psi, np.maximum(idx, 0), axis=-1), 0.0)
+    theta = np.arctan2(-S[..., 2], horizontal)
+    return psi, theta
+
+
+def path_terms(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) -> PathTerms:
+    """All raw SPEC §4 terms for a population of paths ``W`` ``(N, n + 2, 3)``.
+
+    Obstacles are given already inflated by the safety margin.
+    """
+    W = np.asarray(W, dtype=float)
+    A, B = W[:, :-1], W[:, 1:]
+    length = np.linalg.norm(B - A, axis=-1).sum(axis=-1)
+    inside = sphere_inside_length(A, B, sphere_c, sphere_r).sum(axis=(-1, -2))
+    inside = inside + box_inside_length(A, B, box_lo, box_hi).sum(axis=(-1, -2))
+    psi, theta = segment_angles(W)
+    dpsi = np.abs(wrap_angle(np.diff(psi, axis=-1)))
+    dtheta = np.abs(np.diff(theta, axis=-1))
+    n = dpsi.shape[-1]
+    smooth = (dpsi + dtheta).sum(axis=-1) / (n * np.pi)
+    v_psi = np.maximum(dpsi - psi_max, 0.0).sum(axis=-1)
+    v_theta = np.maximum(np.abs(theta) - theta_max, 0.0).sum(axis=-1)
+    return PathTerms(length, smooth, inside, v_psi, v_theta)
+
+
+def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
+    """Smallest distance (m) from each path to the surface of the given obstacles, ``(N,)``.
+
+    0 when a path touches or enters an obstacle; ``inf`` without obstacles.  Sphere: exact
+    point-segment distance minus the radius.  Box: the distance to a convex set along a segment
+    is convex in the segment parameter, so a vectorised golden-section search finds its minimum
+    (``iterations`` = 60 shrinks the bracket by 0.618^60 ~ 3e-13).
+    """
+    W = np.asarray(W, dtype=float)
+    A, B = W[:, :-1], W[:, 1:]
+    best = np.full(W.shape[0], np.inf)
+    if len(sphere_r):
+        D = (B - A)[..., None, :]
+        M = sphere_c - A[..., None, :]
+        dd = np.sum(D * D, axis=-1)
+        t = np.clip(np.sum(M * D, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        dist = np.linalg.norm(M - t[..., None] * D, axis=-1) - sphere_r
+        best = np.minimum(best, np.maximum(dist, 0.0).min(axis=(-1, -2)))
+    if len(box_lo):
+        A4, D4 = A[..., None, :], (B - A)[..., None, :]
+
+        def box_dist(t):
+            P = A4 + t[..., None] * D4
+            gap = np.maximum(np.maximum(box_lo - P, P - box_hi), 0.0)
+            return np.linalg.norm(gap, axis=-1)
+
+        shape = A.shape[:-1] + (len(box_lo),)
+        lo, hi = np.zeros(shape), np.ones(shape)
+        g = (np.sqrt(5.0) - 1.0) / 2.0
+        for _ in range(iterations):
+            m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+            left = box_dist(m1) <= box_dist(m2)
+            hi = np.where(left, m2, hi)
+            lo = np.where(left, lo, m1)
+        d = np.minimum(
+            np.minimum(box_dist(lo), box_dist(hi)),
+            np.minimum(box_dist(np.zeros(shape)), box_dist(np.ones(shape))),
+        )
+        best = np.minimum(best, d.min(axis=(-1, -2)))
+    return best

@@ -1,0 +1,139 @@
+"""Compiled per-path kernel of SPEC §4 (numba), the fast path behind ``AUVPathProblem``.
+
+The formulas are those of :mod:`auvopt.planning.geometry` (the numpy reference, which the tests
+compare this kernel against), written as one loop per path so that no temporary arrays are
+allocated.  Compilation is cached on disk (``cache=True``), so only the very first import on a
+machine pays for it; :func:`warm_up` compiles eagerly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["evaluate_paths", "warm_up"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap(a):
+    return a - _TWO_PI * math.ceil((a - math.pi) / _TWO_PI)
+
+
+@numba.njit(cache=True)
+def _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i):
+    n_pts = W.shape[1]
+    n_seg = n_pts - 1
+    length = 0.0
+    inside = 0.0
+    smooth = 0.0
+    v_psi = 0.0
+    v_theta = 0.0
+    psi_prev = 0.0
+    theta_prev = 0.0
+    for s in range(n_seg):
+        ax, ay, az = W[i, s, 0], W[i, s, 1], W[i, s, 2]
+        dx = W[i, s + 1, 0] - ax
+        dy = W[i, s + 1, 1] - ay
+        dz = W[i, s + 1, 2] - az
+        a = dx * dx + dy * dy + dz * dz
+        seg = math.sqrt(a)
+        length += seg
+        # spheres: chord of the clipped segment
+        if a > 0.0:
+            for k in range(sr.shape[0]):
+                mx, my, mz = ax - sc[k, 0], ay - sc[k, 1], az - sc[k, 2]
+                b = dx * mx + dy * my + dz * mz
+                c = mx * mx + my * my + mz * mz - sr[k] * sr[k]
+                disc = b * b - a * c
+                if disc > 0.0:
+                    root = math.sqrt(disc)
+                    t1 = min(max((-b - root) / a, 0.0), 1.0)
+                    t2 = min(max((-b + root) / a, 0.0), 1.0)
+                    inside += (t2 - t1) * seg
+        # boxes: slab method on the open box
+        for k in range(blo.shape[0]):
+            t0 = 0.0
+            t1 = 1.0
+            for d in range(3):
+                if d == 0:
+                    p, q = ax, dx
+                elif d == 1:
+                    p, q = ay, dy
+                else:
+                    p, q = az, dz
+                lo, hi = blo[k, d], bhi[k, d]
+                if q == 0.0:
+                    if p <= lo or p >= hi:
+                        t1 = -1.0
+                        break
+                else:
+                    ta = (lo - p) / q
+                    tb = (hi - p) / q
+                    if ta > tb:
+                        ta, tb = tb, ta
+                    t0 = max(t0, ta)
+                    t1 = min(t1, tb)
+                if t1 <= t0:
+                    break
+            if t1 > t0:
+                inside += (t1 - t0) * seg
+        # angles (a zero horizontal segment keeps the previous heading)
+        h = math.sqrt(dx * dx + dy * dy)
+        psi = math.atan2(dy, dx) if h > 0.0 else psi_prev
+        theta = math.atan2(-dz, h)
+        v_theta += max(abs(theta) - theta_max, 0.0)
+        if s > 0:
+            dpsi = abs(_wrap(psi - psi_prev))
+            smooth += dpsi + abs(theta - theta_prev)
+            v_psi += max(dpsi - psi_max, 0.0)
+        psi_prev = psi
+        theta_prev = theta
+    out[i, 0] = length
+    out[i, 1] = smooth / ((n_seg - 1) * math.pi)
+    out[i, 2] = inside
+    out[i, 3] = v_psi
+    out[i, 4] = v_theta
+
+
+@numba.njit(cache=True)
+def _paths_serial(W, sc, sr, blo, bhi, psi_max, theta_max, out):
+    for i in range(W.shape[0]):
+        _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
+
+
+@numba.njit(cache=True, parallel=True)
+def _paths_parallel(W, sc, sr, blo, bhi, psi_max, theta_max, out):
+    for i in numba.prange(W.shape[0]):
+        _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
+
+
+PARALLEL_FROM = 2048
+"""Batches at least this large are split over the cores (numba prange); smaller ones run
+serially, where thread start-up would cost more than it saves."""
+
+
+def evaluate_paths(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) -> np.ndarray:
+    """Raw SPEC §4 terms for paths ``W`` ``(N, n + 2, 3)``, inflated obstacles given.
+
+    Returns ``(N, 5)``: length (m), F2, inside length (m), V_psi (rad), V_theta (rad) — the
+    fields of :class:`auvopt.planning.geometry.PathTerms` in order.
+    """
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    out = np.empty((W.shape[0], 5))
+    fn = _paths_parallel if W.shape[0] >= PARALLEL_FROM else _paths_serial
+    fn(W, sphere_c, sphere_r, box_lo, box_hi, float(psi_max), float(theta_max), out)
+    return out
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) both kernels."""
+    W = np.array([[[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 0.0, 1.0]]])
+    c, r = np.zeros((1, 3)), np.ones(1)
+    lo, hi = np.zeros((1, 3)), np.ones((1, 3))
+    out = np.empty((1, 5))
+    _paths_serial(W, c, r, lo, hi, 1.0, 1.0, out)
+    _paths_parallel(W, c, r, lo, hi, 1.0, 1.0, out)

@@ -1,0 +1,246 @@
+"""The 3D AUV path-planning problem as a pymoo ``Problem`` (SPEC §3–4, §11).
+
+One class, three forms:
+
+- ``"penalty"`` — the paper's single objective
+  ``F = w1 F1 + w2 F2 + w3 (F3 + V_O + V_psi + V_theta)``, no constraints;
+- ``"constrained"`` — objective ``w1 F1 + w2 F2`` and inequality constraints
+  ``G = [V_O, V_psi, V_theta] <= 0`` (pymoo's feasibility-first handling);
+- ``"multi"`` — objectives ``(F1, F2)`` (and, with ``clearance=True``, minus the smallest
+  clearance to an inflated obstacle, m), same ``G``.
+
+``_evaluate`` is vectorised over the whole population (compiled kernel, see
+:mod:`auvopt.planning.kernel`); ``backend="numpy"`` selects the readable reference of
+:mod:`auvopt.planning.geometry` instead.  ``report`` uses the very same code for one solution.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from auvopt.planning import geometry, kernel
+from auvopt.planning.scenario import Scenario, load_scenario
+
+__all__ = ["FORMS", "AUVPathProblem", "PathReport"]
+
+FORMS = ("penalty", "constrained", "multi")
+BACKENDS = ("numba", "numpy")
+
+
+@dataclass(frozen=True)
+class PathReport:
+    """Every SPEC §4 term of one path (see :meth:`AUVPathProblem.report`)."""
+
+    F: float
+    """This form's scalar fitness (the penalty fitness for the multi-objective form)."""
+    length: float
+    """L (m)."""
+    F1: float
+    """Length ratio L / L_SE."""
+    F2: float
+    """Smoothness."""
+    F3: float
+    """Binary safety: 0 if feasible, else 1."""
+    V_O: float
+    """Collision violation: length inside inflated obstacles / L_SE."""
+    V_psi: float
+    """Heading-change violation (rad)."""
+    V_theta: float
+    """Pitch violation (rad)."""
+    V: float
+    """Total violation V_O + V_psi + V_theta."""
+    feasible: bool
+    """V <= 1e-9."""
+    clearance: float
+    """Smallest distance (m) from the path to an inflated obstacle surface (0 if it enters one)."""
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["clearance"] = None if math.isinf(self.clearance) else self.clearance
+        return d
+
+
+class AUVPathProblem(Problem):
+    """The AUV path-planning problem of a scenario (SPEC §4).
+
+    Parameters
+    ----------
+    scenario
+        A :class:`~auvopt.planning.scenario.Scenario`, or a path / shipped name for
+        :func:`~auvopt.planning.scenario.load_scenario`.
+    form
+        ``"penalty"`` (default), ``"constrained"`` or ``"multi"``.
+    weights
+        ``(w1, w2, w3)`` of the penalty fitness, default ``(1.0, 0.1, 100.0)``; w1 and w2 also
+        weight the constrained objective.
+    clearance
+        Multi form only: add a third objective, minus the clearance (m).
+    backend
+        ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
+
+    The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario | str | Path,
+        form: str = "penalty",
+        weights: tuple[float, float, float] = (1.0, 0.1, 100.0),
+        clearance: bool = False,
+        backend: str = "numba",
+    ):
+        if not isinstance(scenario, Scenario):
+            scenario = load_scenario(scenario)
+        if form not in FORMS:
+            raise ValueError(f"form = {form!r}: unknown problem form (known: {', '.join(FORMS)})")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend = {backend!r}: unknown (known: {', '.join(BACKENDS)})")
+        w = tuple(weights)
+        if len(w) != 3 or not all(
+            isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w
+        ):
+            raise ValueError(f"weights = {weights!r}: must be three finite numbers >= 0")
+        if clearance and form != "multi":
+            raise ValueError("clearance = True: the clearance objective exists in form='multi'")
+        self.scenario = scenario
+        self.form = form
+        self.weights = tuple(float(v) for v in w)
+        self.clearance = bool(clearance)
+        self.backend = backend
+        self.n_waypoints = scenario.n_waypoints
+        self.start = scenario.start_array
+        self.goal = scenario.goal_array
+        self.L_SE = float(np.linalg.norm(self.goal - self.start))
+        self._spheres = scenario.sphere_arrays(inflated=True)
+        self._boxes = scenario.box_arrays(inflated=True)
+        n = scenario.n_waypoints
+        n_obj = 1 if form != "multi" else (3 if clearance else 2)
+        super().__init__(
+            n_var=3 * n,
+            n_obj=n_obj,
+            n_ieq_constr=0 if form == "penalty" else 3,
+            xl=np.tile(scenario.lower_array, n),
+            xu=np.tile(scenario.upper_array, n),
+        )
+
+    # --- encoding (SPEC §3) ------------------------------------------------------------------
+    def decode_population(self, X) -> np.ndarray:
+        """``(N, 3n)`` decision vectors -> ``(N, n + 2, 3)`` waypoints, start and goal included."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.n_var:
+            raise ValueError(f"X has shape {X.shape}: expected (N, {self.n_var})")
+        N = X.shape[0]
+        W = np.empty((N, self.n_waypoints + 2, 3))
+        W[:, 0] = self.start
+        W[:, -1] = self.goal
+        W[:, 1:-1] = X.reshape(N, self.n_waypoints, 3)
+        return W
+
+    def decode(self, x) -> np.ndarray:
+        """One decision vector -> the ``(n + 2, 3)`` waypoint array, start and goal included."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_var,):
+            raise ValueError(f"x has shape {x.shape}: expected ({self.n_var},)")
+        return self.decode_population(x[None])[0]
+
+    def encode(self, waypoints) -> np.ndarray:
+        """The inverse of :meth:`decode`: ``(n + 2, 3)`` waypoints (or the ``(n, 3)`` free ones)."""
+        P = np.asarray(waypoints, dtype=float)
+        n = self.n_waypoints
+        if P.shape == (n + 2, 3):
+            P = P[1:-1]
+        if P.shape != (n, 3):
+            raise ValueError(f"waypoints have shape {P.shape}: expected ({n + 2}, 3) or ({n}, 3)")
+        return P.reshape(-1).copy()
+
+    # --- evaluation (SPEC §4) ----------------------------------------------------------------
+    def terms(self, X) -> dict[str, np.ndarray]:
+        """Every SPEC §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
+        W = self.decode_population(X)
+        (sc, sr), (blo, bhi) = self._spheres, self._boxes
+        psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
+        if self.backend == "numba":
+            length, F2, inside, v_psi, v_theta = kernel.evaluate_paths(
+                W, sc, sr, blo, bhi, psi_max, theta_max
+            ).T
+        else:
+            length, F2, inside, v_psi, v_theta = geometry.path_terms(
+                W, sc, sr, blo, bhi, psi_max, theta_max
+            )
+        F1 = length / self.L_SE
+        V_O = inside / self.L_SE
+        V = V_O + v_psi + v_theta
+        feasible = V <= geometry.FEASIBILITY_TOL
+        F3 = np.where(feasible, 0.0, 1.0)
+        w1, w2, w3 = self.weights
+        penalty = w1 * F1 + w2 * F2 + w3 * (F3 + V)
+        return {
+            "length": length,
+            "F1": F1,
+            "F2": F2,
+            "F3": F3,
+            "V_O": V_O,
+            "V_psi": v_psi,
+            "V_theta": v_theta,
+            "V": V,
+            "feasible": feasible,
+            "penalty": penalty,
+            "weighted": w1 * F1 + w2 * F2,
+        }
+
+    def clearances(self, X) -> np.ndarray:
+        """Smallest distance (m) from each path to an inflated obstacle surface, ``(N,)``."""
+        W = self.decode_population(X)
+        return geometry.path_clearance(W, *self._spheres, *self._boxes)
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        t = self.terms(x)
+        if self.form == "penalty":
+            out["F"] = t["penalty"][:, None]
+            return
+        G = np.column_stack([t["V_O"], t["V_psi"], t["V_theta"]])
+        # one feasibility tolerance everywhere: within it, pymoo must see a feasible point too
+        out["G"] = np.where(t["feasible"][:, None], 0.0, G)
+        if self.form == "constrained":
+            out["F"] = t["weighted"][:, None]
+        elif self.clearance:
+            out["F"] = np.column_stack([t["F1"], t["F2"], -self.clearances(x)])
+        else:
+            out["F"] = np.column_stack([t["F1"], t["F2"]])
+
+    def fitness(self, X) -> np.ndarray:
+        """This form's scalar fitness (the penalty fitness for ``"multi"``), ``(N,)``."""
+        t = self.terms(X)
+        return t["weighted"] if self.form == "constrained" else t["penalty"]
+
+    def report(self, x) -> PathReport:
+        """Every SPEC §4 term of one solution ``x`` ``(3n,)``, by the code of ``_evaluate``."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.n_var,):
+            raise ValueError(f"x has shape {x.shape}: expected ({self.n_var},)")
+        t = {k: v[0] for k, v in self.terms(x[None]).items()}
+        F = t["weighted"] if self.form == "constrained" else t["penalty"]
+        return PathReport(
+            F=float(F),
+            length=float(t["length"]),
+            F1=float(t["F1"]),
+            F2=float(t["F2"]),
+            F3=float(t["F3"]),
+            V_O=float(t["V_O"]),
+            V_psi=float(t["V_psi"]),
+            V_theta=float(t["V_theta"]),
+            V=float(t["V"]),
+            feasible=bool(t["feasible"]),
+            clearance=float(self.clearances(x[None])[0]),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"AUVPathProblem({self.scenario.name!r}, form={self.form!r}, "
+            f"weights={self.weights}, n_var={self.n_var})"
+        )

@@ -1,0 +1,395 @@
+"""Scenario files: the space, the mission and the obstacles (SPEC §2).
+
+A scenario is one TOML file.  :func:`load_scenario` accepts a path or the bare name of a
+shipped scenario (``"space1"``), validates every key and returns a frozen :class:`Scenario`.
+Every problem with a file raises :class:`ScenarioError` naming the file, the key and the value;
+nothing is half-loaded.
+
+Frames and units (SPEC §1): NED, ``z`` down (depth), metres; angles are radians in the code and
+degrees in the file only where a key ends in ``_deg``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Box", "Scenario", "ScenarioError", "Sphere", "load_scenario", "shipped_scenarios"]
+
+_TOP_KEYS = {"name", "description", "space", "mission", "obstacles"}
+_SPACE_KEYS = {"lower", "upper"}
+_MISSION_KEYS = {
+    "start",
+    "goal",
+    "waypoints",
+    "safety_margin",
+    "max_turn_deg",
+    "max_pitch_deg",
+}
+_OBSTACLE_KEYS = {"sphere": {"type", "center", "radius"}, "box": {"type", "lower", "upper"}}
+
+
+class ScenarioError(ValueError):
+    """A scenario file (or a scenario built in code) is invalid.
+
+    The message names the source (file), the key and the offending value.
+    """
+
+    def __init__(self, source: str, key: str, value: object, problem: str):
+        self.source, self.key, self.value, self.problem = source, key, value, problem
+        super().__init__(f"{source}: {key} = {value!r}: {problem}")
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A spherical obstacle: centre (m, NED) and radius (m)."""
+
+    center: tuple[float, float, float]
+    radius: float
+
+    def inflated(self, margin: float) -> Sphere:
+        """The sphere grown by ``margin`` (m): radius + margin (SPEC §2)."""
+        return Sphere(self.center, self.radius + margin)
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned cuboid obstacle: lower and upper corners (m, NED)."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+
+    def inflated(self, margin: float) -> Box:
+        """The box with every face moved outward by ``margin`` (m), sharp corners (SPEC §2)."""
+        return Box(
+            tuple(v - margin for v in self.lower),
+            tuple(v + margin for v in self.upper),
+        )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated planning scenario (SPEC §2).
+
+    Attributes are plain floats/tuples so the object is hashable and picklable; the ``*_array``
+    properties give the obstacle data as numpy arrays for vectorised kernels.
+    """
+
+    name: str
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+    n_waypoints: int
+    safety_margin: float = 0.0
+    max_turn: float = math.radians(60.0)
+    """psi_max, largest heading change between consecutive segments (rad)."""
+    max_pitch: float = math.radians(30.0)
+    """theta_max, largest |segment pitch angle| (rad)."""
+    spheres: tuple[Sphere, ...] = ()
+    boxes: tuple[Box, ...] = ()
+    description: str = ""
+    source: str = field(default="<scenario>", compare=False)
+    toml_text: str = field(default="", compare=False, repr=False)
+    """The TOML text this scenario was loaded from (or an equivalent one), see :meth:`to_toml`."""
+
+    def __post_init__(self):
+        _validate(self)
+        if not self.toml_text:
+            object.__setattr__(self, "toml_text", _to_toml(self))
+
+    # --- array views -------------------------------------------------------------------------
+    @property
+    def lower_array(self) -> np.ndarray:
+        return np.array(self.lower, dtype=float)
+
+    @property
+    def upper_array(self) -> np.ndarray:
+        return np.array(self.upper, dtype=float)
+
+    @property
+    def start_array(self) -> np.ndarray:
+        return np.array(self.start, dtype=float)
+
+    @property
+    def goal_array(self) -> np.ndarray:
+        return np.array(self.goal, dtype=float)
+
+    def sphere_arrays(self, inflated: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Centres ``(k, 3)`` and radii ``(k,)`` of the spheres, inflated by the margin or not."""
+        m = self.safety_margin if inflated else 0.0
+        c = np.array([s.center for s in self.spheres], dtype=float).reshape(-1, 3)
+        r = np.array([s.radius + m for s in self.spheres], dtype=float).reshape(-1)
+        return c, r
+
+    def box_arrays(self, inflated: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Lower ``(m, 3)`` and upper ``(m, 3)`` corners of the boxes, inflated or not."""
+        m = self.safety_margin if inflated else 0.0
+        lo = np.array([b.lower for b in self.boxes], dtype=float).reshape(-1, 3) - m
+        hi = np.array([b.upper for b in self.boxes], dtype=float).reshape(-1, 3) + m
+        return lo, hi
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self.spheres) + len(self.boxes)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text; ``load_scenario`` of it gives back an equal scenario."""
+        return self.toml_text
+
+    @classmethod
+    def from_toml(cls, text: str, source: str = "<string>") -> Scenario:
+        """Parse and validate scenario TOML text (``source`` names it in error messages)."""
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(source, "<file>", "", f"not valid TOML ({exc})") from None
+        return _from_dict(data, source, text)
+
+
+# --- loading ---------------------------------------------------------------------------------
+def _shipped_dir():
+    """Where the shipped ``problems/*.toml`` are: package data ``auvopt.problems`` in an
+    installed wheel, the top-level ``problems/`` folder in a source tree or editable install."""
+    try:
+        return resources.files("auvopt.problems")
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parents[2] / "problems"
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped as package data (``problems/*.toml``)."""
+    return sorted(p.name[:-5] for p in _shipped_dir().iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by file path or by the bare name of a shipped one (SPEC §2, §11).
+
+    Raises :class:`ScenarioError` (a ``ValueError``) naming the file, key and value when the
+    file is missing or invalid.
+    """
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    text_name = str(name_or_path)
+    path = Path(text_name)
+    if not path.suffix and not path.exists() and "/" not in text_name:
+        res = _shipped_dir() / f"{text_name}.toml"
+        if not res.is_file():
+            raise ScenarioError(
+                text_name,
+                "<name>",
+                text_name,
+                f"no such file and no shipped scenario of that name "
+                f"(shipped: {', '.join(shipped_scenarios())})",
+            )
+        return Scenario.from_toml(res.read_text(encoding="utf-8"), source=f"{text_name}.toml")
+    if not path.is_file():
+        raise ScenarioError(str(path), "<file>", str(path), "no such file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(str(path), "<file>", str(path), f"cannot be read ({exc})") from None
+    return Scenario.from_toml(text, source=str(path))
+
+
+def _from_dict(data: dict, source: str, text: str) -> Scenario:
+    _reject_unknown(data, _TOP_KEYS, source, "")
+    space = _table(data, "space", source, required=True)
+    _reject_unknown(space, _SPACE_KEYS, source, "space.")
+    mission = _table(data, "mission", source, required=True)
+    _reject_unknown(mission, _MISSION_KEYS, source, "mission.")
+
+    name = data.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        raise ScenarioError(source, "name", name, "must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ScenarioError(source, "description", description, "must be a string")
+
+    obstacles = data.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise ScenarioError(source, "obstacles", obstacles, "must be an array of tables")
+    spheres, boxes = [], []
+    for i, ob in enumerate(obstacles):
+        key = f"obstacles[{i}]"
+        if not isinstance(ob, dict):
+            raise ScenarioError(source, key, ob, "must be a table")
+        kind = ob.get("type")
+        if kind not in _OBSTACLE_KEYS:
+            raise ScenarioError(
+                source, f"{key}.type", kind, "unknown obstacle type (known: box, sphere)"
+            )
+        _reject_unknown(ob, _OBSTACLE_KEYS[kind], source, f"{key}.")
+        if kind == "sphere":
+            spheres.append(
+                Sphere(
+                    _vec3(ob, "center", source, key),
+                    _number(ob, "radius", source, key, required=True),
+                )
+            )
+        else:
+            boxes.append(Box(_vec3(ob, "lower", source, key), _vec3(ob, "upper", source, key)))
+
+    waypoints = mission.get("waypoints")
+    if waypoints is None:
+        raise ScenarioError(source, "mission.waypoints", None, "missing (required)")
+    if isinstance(waypoints, bool) or not isinstance(waypoints, int):
+        raise ScenarioError(source, "mission.waypoints", waypoints, "must be an integer")
+
+    return Scenario(
+        name=name,
+        description=description,
+        lower=_vec3(space, "lower", source, "space"),
+        upper=_vec3(space, "upper", source, "space"),
+        start=_vec3(mission, "start", source, "mission"),
+        goal=_vec3(mission, "goal", source, "mission"),
+        n_waypoints=waypoints,
+        safety_margin=_number(mission, "safety_margin", source, "mission", default=0.0),
+        max_turn=math.radians(_number(mission, "max_turn_deg", source, "mission", default=60.0)),
+        max_pitch=math.radians(_number(mission, "max_pitch_deg", source, "mission", default=30.0)),
+        spheres=tuple(spheres),
+        boxes=tuple(boxes),
+        source=source,
+        toml_text=text,
+    )
+
+
+def _reject_unknown(table: dict, known: set, source: str, prefix: str) -> None:
+    for k in table:
+        if k not in known:
+            raise ScenarioError(
+                source, f"{prefix}{k}", table[k], f"unknown key (known: {', '.join(sorted(known))})"
+            )
+
+
+def _table(data: dict, key: str, source: str, required: bool) -> dict:
+    if key not in data:
+        raise ScenarioError(source, key, None, "missing table (required)")
+    value = data[key]
+    if not isinstance(value, dict):
+        raise ScenarioError(source, key, value, "must be a table")
+    return value
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number(table, key, source, prefix, required=False, default=None) -> float:
+    full = f"{prefix}.{key}"
+    if key not in table:
+        if required:
+            raise ScenarioError(source, full, None, "missing (required)")
+        return float(default)
+    v = table[key]
+    if not _is_number(v):
+        raise ScenarioError(source, full, v, "must be a number")
+    if not math.isfinite(v):
+        raise ScenarioError(source, full, v, "must be finite")
+    return float(v)
+
+
+def _vec3(table, key, source, prefix) -> tuple[float, float, float]:
+    full = f"{prefix}.{key}"
+    if key not in table:
+        raise ScenarioError(source, full, None, "missing (required)")
+    v = table[key]
+    if not isinstance(v, list) or len(v) != 3 or not all(_is_number(a) for a in v):
+        raise ScenarioError(source, full, v, "must be an array of three numbers [x, y, z]")
+    if not all(math.isfinite(a) for a in v):
+        raise ScenarioError(source, full, v, "every number must be finite")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+# --- validation (also for scenarios built in code) -------------------------------------------
+def _finite3(s: Scenario, key: str, v) -> None:
+    if len(v) != 3 or not all(_is_number(a) and math.isfinite(a) for a in v):
+        raise ScenarioError(s.source, key, v, "must be three finite numbers")
+
+
+def _validate(s: Scenario) -> None:
+    src = s.source
+    for key in ("lower", "upper"):
+        _finite3(s, f"space.{key}", getattr(s, key))
+    for key in ("start", "goal"):
+        _finite3(s, f"mission.{key}", getattr(s, key))
+    for ax, (lo, hi) in enumerate(zip(s.lower, s.upper, strict=True)):
+        if not lo < hi:
+            raise ScenarioError(
+                src, "space.upper", list(s.upper), f"must exceed space.lower on axis {'xyz'[ax]}"
+            )
+    if isinstance(s.n_waypoints, bool) or not isinstance(s.n_waypoints, int) or s.n_waypoints < 1:
+        raise ScenarioError(src, "mission.waypoints", s.n_waypoints, "must be an integer >= 1")
+    if not (math.isfinite(s.safety_margin) and s.safety_margin >= 0):
+        raise ScenarioError(src, "mission.safety_margin", s.safety_margin, "must be >= 0")
+    for key, v in (("max_turn_deg", s.max_turn), ("max_pitch_deg", s.max_pitch)):
+        if not (math.isfinite(v) and 0 < v <= math.pi + 1e-12):
+            raise ScenarioError(src, f"mission.{key}", math.degrees(v), "must be in (0, 180]")
+    for i, sp in enumerate(s.spheres):
+        _finite3(s, f"sphere {i}: center", sp.center)
+        if not (_is_number(sp.radius) and math.isfinite(sp.radius) and sp.radius > 0):
+            raise ScenarioError(src, f"sphere {i} radius", sp.radius, "must be > 0")
+    for i, b in enumerate(s.boxes):
+        _finite3(s, f"box {i}: lower", b.lower)
+        _finite3(s, f"box {i}: upper", b.upper)
+        if not all(lo < hi for lo, hi in zip(b.lower, b.upper, strict=True)):
+            raise ScenarioError(
+                src, f"box {i} upper", list(b.upper), f"must exceed lower {list(b.lower)} per axis"
+            )
+    if s.start == s.goal:
+        raise ScenarioError(src, "mission.goal", list(s.goal), "must differ from mission.start")
+    for key, p in (("mission.start", s.start), ("mission.goal", s.goal)):
+        if not all(lo <= v <= hi for v, lo, hi in zip(p, s.lower, s.upper, strict=True)):
+            raise ScenarioError(src, key, list(p), "must lie inside the space")
+        hit = _inside_obstacle(s, np.array(p))
+        if hit is not None:
+            raise ScenarioError(src, key, list(p), f"lies inside inflated obstacle {hit}")
+
+
+def _inside_obstacle(s: Scenario, p: np.ndarray) -> str | None:
+    m = s.safety_margin
+    for i, sp in enumerate(s.spheres):
+        if np.linalg.norm(p - np.array(sp.center)) < sp.radius + m:
+            return f"sphere {i}"
+    for i, b in enumerate(s.boxes):
+        if np.all(p > np.array(b.lower) - m) and np.all(p < np.array(b.upper) + m):
+            return f"box {i}"
+    return None
+
+
+def _fmt(v) -> str:
+    return "[" + ", ".join(repr(float(a)) for a in v) + "]"
+
+
+def _to_toml(s: Scenario) -> str:
+    lines = [
+        f"name = {_toml_str(s.name)}",
+        f"description = {_toml_str(s.description)}",
+        "[space]",
+        f"lower = {_fmt(s.lower)}",
+        f"upper = {_fmt(s.upper)}",
+        "[mission]",
+        f"start = {_fmt(s.start)}",
+        f"goal = {_fmt(s.goal)}",
+        f"waypoints = {s.n_waypoints}",
+        f"safety_margin = {float(s.safety_margin)!r}",
+        f"max_turn_deg = {math.degrees(s.max_turn)!r}",
+        f"max_pitch_deg = {math.degrees(s.max_pitch)!r}",
+    ]
+    for sp in s.spheres:
+        lines += ["[[obstacles]]", 'type = "sphere"', f"center = {_fmt(sp.center)}"]
+        lines.append(f"radius = {float(sp.radius)!r}")
+    for b in s.boxes:
+        lines += ["[[obstacles]]", 'type = "box"', f"lower = {_fmt(b.lower)}"]
+        lines.append(f"upper = {_fmt(b.upper)}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_str(text: str) -> str:
+    escaped = text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{escaped}"'

@@ -1,0 +1,5 @@
+"""``python -m auvopt``: the command line."""
+
+from auvopt.cli import run
+
+run()

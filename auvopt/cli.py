@@ -1,0 +1,275 @@
+"""The ``auvopt`` command line (SPEC §11): plan, track, compare, study, bench.
+
+Exit status: 0 success; 2 bad input (one line on stderr, no traceback); 3 the run completed but its
+result is not valid (no feasible path; a tracked path not verified); 1 anything else.
+Every output file is written atomically (:class:`auvopt.experiments.output.AtomicOutput`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INVALID = 0, 1, 2, 3
+
+
+class BadInputError(ValueError):
+    """A command-line input that is not acceptable (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one clear line, exit 2 (argparse would print the usage too)
+        raise BadInputError(f"{self.prog}: {message}")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return v
+
+
+def _progress(total: int, desc: str):
+    from tqdm import tqdm
+
+    # disable=None: silent when stderr is not a terminal (CI, pipes, notebooks' subprocesses)
+    return tqdm(total=total, desc=desc, unit="eval", disable=None, leave=False, file=sys.stderr)
+
+
+def _budget(args):
+    from auvopt.experiments.runner import Budget
+
+    return Budget(n_evals=None, n_gen=args.gens) if args.gens else Budget(n_evals=args.evals)
+
+
+def _budget_evals(budget, pop: int) -> int:
+    return budget.n_evals if budget.n_evals is not None else budget.n_gen * pop
+
+
+# --- plan --------------------------------------------------------------------------------------
+def cmd_plan(args) -> int:
+    from auvopt.experiments.output import AtomicOutput
+    from auvopt.experiments.plan_figures import convergence_figure, paths_figure
+    from auvopt.experiments.runner import plan
+    from auvopt.planning.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    budget = _budget(args)
+    with _progress(_budget_evals(budget, args.pop), f"{args.algorithm} on {scenario.name}") as bar:
+        result = plan(
+            scenario,
+            args.algorithm,
+            budget=budget,
+            pop_size=args.pop,
+            seed=args.seed,
+            on_generation=bar.update,
+        )
+    out_dir = Path(args.out)
+    json_path = Path(args.json) if args.json else out_dir / "plan.json"
+    with AtomicOutput() as out:
+        out.write_json(json_path, result.to_dict())
+        label = f"{args.algorithm} (F = {result.fitness:.4f})"
+        out.save_figure(
+            out_dir / "plan_path.png", paths_figure(scenario, {label: result.waypoints})
+        )
+        fig = convergence_figure(
+            scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
+        )
+        out.save_figure(out_dir / "plan_convergence.png", fig)
+    rep = result.report
+    print(
+        f"{scenario.name}: {args.algorithm}, seed {args.seed}, "
+        f"{int(result.history_evals[-1])} evaluations in {result.time_s:.2f} s"
+    )
+    print(
+        f"  fitness {rep.F:.5f}   length {rep.length:.1f} m (F1 {rep.F1:.4f})   "
+        f"smoothness F2 {rep.F2:.4f}   feasible {'yes' if rep.feasible else 'NO'}"
+        + (
+            ""
+            if rep.feasible
+            else f" (V_O {rep.V_O:.3g}, V_psi {rep.V_psi:.3g}, V_theta {rep.V_theta:.3g})"
+        )
+    )
+    print("  wrote " + ", ".join(str(p) for p in out.destinations))
+    return EXIT_OK if rep.feasible else EXIT_INVALID
+
+
+# --- track -------------------------------------------------------------------------------------
+def _read_plan(path: str):
+    from auvopt.planning.scenario import Scenario
+
+    p = Path(path)
+    if not p.is_file():
+        raise BadInputError(f"{p}: no such plan file")
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise BadInputError(f"{p}: not a JSON file ({exc})") from None
+    if not isinstance(data, dict):
+        raise BadInputError(f"{p}: expected a JSON object written by 'auvopt plan'")
+    for key in ("scenario_toml", "waypoints"):
+        if key not in data:
+            raise BadInputError(f"{p}: key {key!r} missing (not a plan written by 'auvopt plan')")
+    try:
+        W = np.asarray(data["waypoints"], dtype=float)
+    except (TypeError, ValueError):
+        raise BadInputError(f"{p}: waypoints = {str(data['waypoints'])[:60]}: not numbers") from None
+    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.isfinite(W).all():
+        raise BadInputError(f"{p}: waypoints: expected a list of >= 2 finite [x, y, z] points")
+    scenario = Scenario.from_toml(data["scenario_toml"], source=f"{p}:scenario_toml")
+    return data, scenario, W
+
+
+def cmd_track(args) -> int:
+    from auvopt.experiments.figures import tracking_figures
+    from auvopt.experiments.output import AtomicOutput
+    from auvopt.sim import simulate
+
+    data, scenario, W = _read_plan(args.plan)
+    report = simulate(W, scenario)
+    out_dir = Path(args.out) if args.out else Path(args.plan).parent
+    json_path = Path(args.json) if args.json else out_dir / "track.json"
+    with AtomicOutput() as out:
+        out.write_json(json_path, {"plan": str(args.plan), **report.to_dict()})
+        for name, fig in tracking_figures(report, scenario).items():
+            out.save_figure(out_dir / f"track_{name}.png", fig)
+    ttg = "not reached" if report.time_to_goal is None else f"{report.time_to_goal:.1f} s"
+    print(f"{scenario.name}: tracked {data.get('algorithm', '?')} plan — {report.status}")
+    print(
+        f"  time to goal {ttg}   cross-track RMS {report.cross_track_rms:.3f} m "
+        f"(max {report.cross_track_max:.3f})   vertical RMS {report.vertical_rms:.3f} m "
+        f"(max {report.vertical_max:.3f})"
+    )
+    print(
+        f"  min clearance {report.min_clearance:.2f} m   control effort "
+        f"{report.control_effort:.1f} s   inside space {'yes' if report.inside_space else 'NO'}"
+        f"   verified {'yes' if report.verified else 'NO'}"
+    )
+    print("  wrote " + ", ".join(str(p) for p in out.destinations))
+    return EXIT_OK if report.verified else EXIT_INVALID
+
+
+# --- compare -----------------------------------------------------------------------------------
+def cmd_compare(args) -> int:
+    from auvopt.experiments.compare_report import write_comparison
+    from auvopt.experiments.registry import make_algorithm
+    from auvopt.experiments.runner import compare
+    from auvopt.planning.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    names = [a.strip() for a in args.algorithms.split(",") if a.strip()]
+    if not names:
+        raise BadInputError("--algorithms: give at least one algorithm name")
+    for name in names:
+        make_algorithm(name, pop_size=args.pop)
+    budget = _budget(args)
+    total = len(names) * args.runs * _budget_evals(budget, args.pop)
+    with _progress(total, f"compare on {scenario.name}") as bar:
+        result = compare(
+            scenario,
+            names,
+            runs=args.runs,
+            budget=budget,
+            pop_size=args.pop,
+            seed=args.seed,
+            on_generation=bar.update,
+        )
+    paths, markdown = write_comparison(result, Path(args.out))
+    print(markdown)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return EXIT_OK if result.best().feasible else EXIT_INVALID
+
+
+# --- parser ------------------------------------------------------------------------------------
+def _add_budget(p, default_evals=10_000):
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--gens", type=_positive_int, help="budget in generations")
+    g.add_argument(
+        "--evals",
+        type=_positive_int,
+        default=default_evals,
+        help=f"budget in evaluations (default {default_evals})",
+    )
+    p.add_argument("--pop", type=_positive_int, default=40, help="swarm/population size (40)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from auvopt import __version__
+    from auvopt.experiments.registry import ALGORITHMS, DEFAULT_ALGORITHM, PAPER_ALGORITHMS
+
+    ap = _Parser(prog="auvopt", description="3D AUV path planning (pymoo) + CasADi tracking")
+    ap.add_argument("--version", action="version", version=f"auvopt {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="plan a path on a scenario")
+    p.add_argument("scenario", help="scenario file or shipped name (space1, space2, ...)")
+    p.add_argument(
+        "--algorithm",
+        default=DEFAULT_ALGORITHM,
+        choices=list(ALGORITHMS),
+        help=f"planner (default {DEFAULT_ALGORITHM})",
+    )
+    _add_budget(p)
+    p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
+    p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
+    p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("track", help="verify a planned path by closed-loop tracking")
+    p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
+    p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
+    p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
+    p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
+    p.add_argument("scenario")
+    p.add_argument("--runs", type=_positive_int, default=8, help="runs per algorithm (8)")
+    p.add_argument(
+        "--algorithms",
+        default=",".join(PAPER_ALGORITHMS),
+        help=f"comma-separated (default {','.join(PAPER_ALGORITHMS)})",
+    )
+    _add_budget(p)
+    p.add_argument("--seed", type=_seed, default=1, help="run r uses seed SEED + r (1)")
+    p.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
+    p.set_defaults(func=cmd_compare)
+    return ap
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``auvopt`` console script; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except SystemExit as exc:  # --help / --version
+        return int(exc.code or 0)
+    except KeyboardInterrupt:
+        print("auvopt: interrupted; no output was written", file=sys.stderr)
+        return EXIT_ERROR
+    except ValueError as exc:  # BadInputError, ScenarioError, SettingsError, UnknownAlgorithm, ...
+        print(f"auvopt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"auvopt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def run() -> None:
+    sys.exit(main())

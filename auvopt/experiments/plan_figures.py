@@ -1,0 +1,88 @@
+"""Planning figures: best paths in 3D (paper Figure 5) and convergence (paper Figure 4)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from auvopt.experiments.scene import (  # noqa: E402
+    draw_obstacles_2d,
+    draw_obstacles_3d,
+    setup_axes_3d,
+)
+
+__all__ = ["convergence_figure", "paths_figure"]
+
+
+def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = None):
+    """The given waypoint polylines ``{label: (N, 3)}`` in 3D over the obstacles, with xy and xz
+    projections."""
+    fig = plt.figure(figsize=(14, 9.5), constrained_layout=True)
+    fig.get_layout_engine().set(wspace=0.08)
+    gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
+    ax3 = fig.add_subplot(gs[0, 0], projection="3d")
+    draw_obstacles_3d(ax3, scenario)
+    axes2 = [fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])]
+    for ax, plane in zip(axes2, ("xy", "xz"), strict=True):
+        draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12)
+        draw_obstacles_2d(ax, scenario, plane)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (label, P) in enumerate(paths.items()):
+        P = np.asarray(P)
+        c = colors[k % len(colors)]
+        ax3.plot(P[:, 0], P[:, 1], P[:, 2], "-o", color=c, ms=3, lw=1.6, label=label)
+        for ax, (i, j) in zip(axes2, ((0, 1), (0, 2)), strict=True):
+            ax.plot(P[:, i], P[:, j], "-o", color=c, ms=3, lw=1.4, label=label)
+    for ax, (i, j) in zip([ax3, *axes2], ((0, 1), (0, 1), (0, 2)), strict=True):
+        s, g = np.array(scenario.start), np.array(scenario.goal)
+        if ax is ax3:
+            ax.scatter(*s, color="g", marker="^", s=50, label="start")
+            ax.scatter(*g, color="r", marker="*", s=80, label="goal")
+        else:
+            ax.plot(s[i], s[j], "g^", ms=8)
+            ax.plot(g[i], g[j], "r*", ms=11)
+    setup_axes_3d(ax3, scenario, "3D view")
+    axes2[0].set_title("top view (xy)")
+    axes2[1].set_title("side view (xz), depth down")
+    ax3.legend(loc="upper left", fontsize=8)
+    fig.suptitle(title or f"Planned paths — {scenario.name} (obstacles: grey/brown; light: margin)")
+    return fig
+
+
+def convergence_figure(
+    scenario_name: str,
+    curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]],
+    title: str | None = None,
+):
+    """Best-so-far fitness against evaluations: per algorithm the mean over runs (line) and the
+    range between the 25th and 75th percentile (band), on a log fitness axis.
+
+    ``curves`` maps a label to a list of ``(history_evals, history)`` pairs, one per run; runs are
+    interpolated onto a common evaluation grid (step-wise: the best so far holds until improved).
+    """
+    fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    for label, runs in curves.items():
+        grid = np.unique(np.concatenate([np.asarray(e) for e, _ in runs]))
+        values = np.array([_step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])
+        mean = np.nanmean(values, axis=0)
+        q25, q75 = np.nanpercentile(values, [25, 75], axis=0)
+        (line,) = ax.plot(grid, mean, lw=1.6, label=f"{label} (mean of {len(runs)})")
+        ax.fill_between(grid, q25, q75, color=line.get_color(), alpha=0.18, lw=0)
+    ax.set_yscale("log")
+    ax.set_xlabel("function evaluations")
+    ax.set_ylabel("best-so-far fitness F (penalty form, log scale)")
+    ax.set_title(title or f"Convergence on {scenario_name} (band: 25–75th percentile)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def _step_interp(grid, evals, values):
+    idx = np.searchsorted(evals, grid, side="right") - 1
+    out = np.where(idx >= 0, values[np.clip(idx, 0, None)], np.nan)
+    return out

@@ -1,0 +1,236 @@
+"""Planning runs and the paper's comparison (SPEC §10–11).
+
+:func:`plan` runs one seeded planner on one scenario and returns a :class:`PlanResult`, whose
+:meth:`~PlanResult.to_dict` is the ``auvopt plan`` JSON (schema of SPEC §11).  :func:`compare` runs
+several planners over R seeded runs (run r uses seed S + r), each run independent so any row can be
+re-run alone with :func:`plan`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import casadi
+import numpy as np
+import pymoo
+from pymoo.core.callback import Callback
+from pymoo.optimize import minimize
+
+import auvopt
+from auvopt.experiments.output import json_safe
+from auvopt.experiments.registry import DEFAULT_ALGORITHM, PAPER_ALGORITHMS, make_algorithm
+from auvopt.planning import kernel
+from auvopt.planning.problem import AUVPathProblem, PathReport
+from auvopt.planning.scenario import Scenario, load_scenario
+
+__all__ = ["SCHEMA", "CompareResult", "PlanResult", "Budget", "compare", "plan"]
+
+SCHEMA = 1
+"""Version of the plan JSON layout."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A run's termination: ``n_evals`` evaluations or ``n_gen`` generations (exactly one)."""
+
+    n_evals: int | None = 10_000
+    n_gen: int | None = None
+
+    def __post_init__(self):
+        if (self.n_evals is None) == (self.n_gen is None):
+            raise ValueError("budget: give exactly one of n_evals and n_gen")
+        for key in ("n_evals", "n_gen"):
+            v = getattr(self, key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+                raise ValueError(f"budget: {key} = {v!r} must be an integer >= 1")
+
+    @property
+    def termination(self) -> tuple[str, int]:
+        return ("n_evals", self.n_evals) if self.n_evals is not None else ("n_gen", self.n_gen)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of one planning run (SPEC §11 ``auvopt plan`` JSON)."""
+
+    scenario: Scenario
+    algorithm: str
+    seed: int
+    params: dict
+    x: np.ndarray = field(repr=False)
+    waypoints: np.ndarray = field(repr=False)
+    report: PathReport
+    history: np.ndarray = field(repr=False)
+    """Best-so-far fitness after each generation."""
+    history_evals: np.ndarray = field(repr=False)
+    """Evaluations done by then."""
+    time_s: float
+    """Planning time (s), start-up excluded."""
+
+    @property
+    def fitness(self) -> float:
+        return self.report.F
+
+    @property
+    def length(self) -> float:
+        return self.report.length
+
+    @property
+    def feasible(self) -> bool:
+        return self.report.feasible
+
+    def to_dict(self) -> dict:
+        return {
+            "schema": SCHEMA,
+            "scenario": self.scenario.name,
+            "scenario_toml": self.scenario.to_toml(),
+            "algorithm": self.algorithm,
+            "seed": self.seed,
+            "params": json_safe(self.params),
+            "waypoints": self.waypoints.tolist(),
+            "fitness": self.fitness,
+            "length": self.length,
+            "feasible": self.feasible,
+            "report": self.report.to_dict(),
+            "history": self.history.tolist(),
+            "history_evals": self.history_evals.tolist(),
+            "time_s": self.time_s,
+            "auvopt_version": auvopt.__version__,
+            "pymoo_version": pymoo.__version__,
+            "casadi_version": casadi.__version__,
+            "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        }
+
+
+class _History(Callback):
+    """Records the best-so-far fitness and the evaluation count after every generation."""
+
+    def __init__(self, problem: AUVPathProblem, on_generation: Callable[[int], None] | None):
+        super().__init__()
+        self.problem = problem
+        self.best: list[float] = []
+        self.evals: list[int] = []
+        self.on_generation = on_generation
+        self._seen = 0
+
+    def notify(self, algorithm):
+        opt = algorithm.opt
+        f = float(np.min(self.problem.fitness(opt.get("X")))) if len(opt) else math.inf
+        self.best.append(min(f, self.best[-1]) if self.best else f)
+        self.evals.append(int(algorithm.evaluator.n_eval))
+        if self.on_generation is not None:
+            self.on_generation(self.evals[-1] - self._seen)
+            self._seen = self.evals[-1]
+
+
+def plan(
+    scenario: Scenario | str,
+    algorithm: str = DEFAULT_ALGORITHM,
+    *,
+    budget: Budget | None = None,
+    pop_size: int = 40,
+    seed: int = 1,
+    params: dict | None = None,
+    on_generation: Callable[[int], None] | None = None,
+) -> PlanResult:
+    """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
+
+    The penalty form of the problem is optimised; ``params`` are the algorithm's keywords;
+    ``on_generation(new_evals)`` is called after every generation (progress bars).
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    budget = budget or Budget()
+    params = dict(params or {})
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
+    algo = make_algorithm(algorithm, pop_size=pop_size, **params)
+    problem = AUVPathProblem(scenario)
+    kernel.warm_up()
+    history = _History(problem, on_generation)
+    t0 = time.perf_counter()
+    res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)
+    elapsed = time.perf_counter() - t0
+    X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
+    x = X[int(np.argmin(problem.fitness(X)))]
+    rep = problem.report(x)
+    return PlanResult(
+        scenario=scenario,
+        algorithm=algorithm,
+        seed=seed,
+        params={
+            **_algorithm_params(algo),
+            "pop_size": pop_size,
+            **params,
+            budget.termination[0]: budget.termination[1],
+        },
+        x=x,
+        waypoints=problem.decode(x),
+        report=rep,
+        history=np.array(history.best),
+        history_evals=np.array(history.evals),
+        time_s=elapsed,
+    )
+
+
+def _algorithm_params(algo) -> dict:
+    """Every parameter of an auvopt algorithm (its validated settings dataclass), else {}."""
+    settings = getattr(algo, "params", None)
+    return dataclasses.asdict(settings) if dataclasses.is_dataclass(settings) else {}
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """All runs of :func:`compare`, by algorithm, in run order."""
+
+    scenario: Scenario
+    runs: dict[str, list[PlanResult]]
+    seeds: list[int]
+    budget: Budget
+    pop_size: int
+
+    def best(self) -> PlanResult:
+        """The overall best run (lowest fitness; feasible first)."""
+        every = [r for rs in self.runs.values() for r in rs]
+        return min(every, key=lambda r: (not r.feasible, r.fitness))
+
+
+def compare(
+    scenario: Scenario | str,
+    algorithms: Sequence[str] = PAPER_ALGORITHMS,
+    *,
+    runs: int = 8,
+    budget: Budget | None = None,
+    pop_size: int = 40,
+    seed: int = 1,
+    on_generation: Callable[[int], None] | None = None,
+) -> CompareResult:
+    """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ValueError(f"runs = {runs!r}: must be an integer >= 1")
+    for name in algorithms:
+        make_algorithm(name, pop_size=pop_size)  # fail on a bad name before any run
+    budget = budget or Budget()
+    seeds = [seed + r for r in range(runs)]
+    results = {
+        name: [
+            plan(
+                scenario,
+                name,
+                budget=budget,
+                pop_size=pop_size,
+                seed=s,
+                on_generation=on_generation,
+            )
+            for s in seeds
+        ]
+        for name in algorithms
+    }
+    return CompareResult(scenario, results, seeds, budget, pop_size)

@@ -10,11 +10,22 @@ try:
 except PackageNotFoundError:  # running from a source tree that was not installed
     __version__ = "0.0.0+unknown"
 
-from auvopt.algorithms import PSO, SPSO2011, ImprovedSPSO
+from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
 from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario
+from auvopt.sim import TrackingReport, TrackingSettings, simulate
+from auvopt.vehicle import AUVModel, AUVParams
 
 __all__ = [
+    "Hybrid",
+    "PolishResult",
+    "polish",
+    "AUVModel",
+    "AUVParams",
+    "TrackingReport",
+    "TrackingSettings",
+    "simulate",
     "AUVPathProblem",
     "ImprovedSPSO",
     "PSO",

@@ -197,6 +197,49 @@ def cmd_compare(args) -> int:
     return EXIT_OK if result.best().feasible else EXIT_INVALID
 
 
+# --- bench -------------------------------------------------------------------------------------
+def cmd_bench(args) -> int:
+    from auvopt.benchmarks.suite import run_suite
+
+    out_dir = Path(args.out)
+    results = run_suite(args.quick, out_dir, log=lambda m: print(m, file=sys.stderr))
+    print((out_dir / "report.md").read_text(encoding="utf-8"))
+    print(f"wrote {out_dir / 'report.md'} ({results['elapsed_s']:.0f} s)")
+    return EXIT_OK
+
+
+# --- study -------------------------------------------------------------------------------------
+def cmd_study(args) -> int:
+    from auvopt.experiments.runner import Budget
+    from auvopt.experiments.study import grid_settings, parse_grid, study, summary_table
+
+    if not args.out.endswith(".csv"):
+        raise BadInputError(f"--out {args.out}: expected a .csv file")
+    settings = grid_settings(args.algorithm, parse_grid(args.grid))
+    result = study(
+        args.scenario,
+        settings,
+        args.out,
+        runs=args.runs,
+        budget=Budget(n_evals=args.evals),
+        pop_size=args.pop,
+        scheduler=args.scheduler,
+        n_workers=args.workers,
+    )
+    print(summary_table(result))
+    best = result.best()
+    print(
+        f"best setting: {' '.join(f'{k}={best[k]}' for k in result.param_columns)} on "
+        f"{best['scenario']} (mean F {best['mean_fitness']:.5g}, feasible "
+        f"{best['feasible_rate']:.0%})"
+    )
+    print(
+        f"wrote {result.path} ({len(result.rows)} rows; {result.n_submitted} runs done now, "
+        f"{result.n_skipped} already there)"
+    )
+    return EXIT_OK if any(r["feasible"] for r in result.rows) else EXIT_INVALID
+
+
 # --- parser ------------------------------------------------------------------------------------
 def _add_budget(p, default_evals=10_000):
     g = p.add_mutually_exclusive_group()
@@ -250,6 +293,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=1, help="run r uses seed SEED + r (1)")
     p.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("study", help="a parameter study on dask.distributed (one CSV row per run)")
+    p.add_argument("scenario", nargs="+", help="scenario file(s) or shipped name(s)")
+    p.add_argument("--algorithm", required=True, choices=list(ALGORITHMS), help="planner")
+    p.add_argument(
+        "--grid",
+        action="append",
+        required=True,
+        metavar="PARAM=V1,V2,...",
+        help="an algorithm keyword and its values (repeat for a grid)",
+    )
+    p.add_argument("--runs", type=_positive_int, required=True, help="runs per setting")
+    p.add_argument(
+        "--evals",
+        type=_positive_int,
+        default=10_000,
+        help="budget in evaluations (default 10000)",
+    )
+    p.add_argument("--pop", type=_positive_int, default=40, help="swarm size unless gridded (40)")
+    p.add_argument("--out", required=True, help="the CSV (resumed if it exists)")
+    p.add_argument(
+        "--scheduler",
+        help="address of an existing dask scheduler (default: a local cluster)",
+    )
+    p.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=2,
+        help="worker processes of the local cluster (2)",
+    )
+    p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("bench", help="the benchmark suite, ratios against peers (issue 7)")
+    p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
+    p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
+    p.set_defaults(func=cmd_bench)
     return ap
 
 

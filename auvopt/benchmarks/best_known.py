@@ -1,0 +1,66 @@
+"""The best path ever found for each shipped scenario, kept as data (``best_known.json``).
+
+Each entry holds the penalty fitness (SPEC §4), the waypoints (start and goal included) and how
+and when it was obtained.  Benchmarks compare their runs against it (the "gap") and record a run
+that beats it; an entry is re-checked by the exact evaluation before it is stored.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario
+
+__all__ = ["BEST_KNOWN_FILE", "best_known", "update_best_known"]
+
+BEST_KNOWN_FILE = Path(__file__).with_name("best_known.json")
+
+
+def _load() -> dict:
+    if not BEST_KNOWN_FILE.is_file():
+        return {}
+    return json.loads(BEST_KNOWN_FILE.read_text(encoding="utf-8"))
+
+
+def best_known(scenario_name: str) -> dict | None:
+    """``{"fitness", "length", "waypoints", "how", "date"}`` of the scenario, or None."""
+    return _load().get(scenario_name)
+
+
+def update_best_known(scenario_name: str, x, fitness: float, how: str) -> bool:
+    """Record ``x`` as the scenario's best-known path if it is feasible and beats the stored one.
+
+    The fitness is recomputed by the exact evaluation (the argument only guards against a mix-up);
+    returns whether the file changed.  The file is replaced atomically.
+    """
+    problem = AUVPathProblem(load_scenario(scenario_name))
+    rep = problem.report(np.asarray(x, dtype=float))
+    if not rep.feasible:
+        raise ValueError(f"{scenario_name}: the path to record is not feasible")
+    if not np.isclose(rep.F, fitness, rtol=1e-9, atol=1e-12):
+        raise ValueError(f"{scenario_name}: fitness {fitness} != exact evaluation {rep.F}")
+    data = _load()
+    old = data.get(scenario_name)
+    if old is not None and old["fitness"] <= rep.F:
+        return False
+    data[scenario_name] = {
+        "fitness": rep.F,
+        "length": rep.length,
+        "F2": rep.F2,
+        "waypoints": problem.decode(np.asarray(x, dtype=float)).tolist(),
+        "how": how,
+        "date": _dt.date.today().isoformat(),
+    }
+    fd, tmp = tempfile.mkstemp(dir=BEST_KNOWN_FILE.parent, suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=1, sort_keys=True)
+        f.write("\n")
+    os.replace(tmp, BEST_KNOWN_FILE)
+    return True

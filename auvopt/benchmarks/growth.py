@@ -1,0 +1,120 @@
+"""How the cost grows: evaluation time and whole-run time against the number of obstacles
+(8 → 200), of waypoints (3 → 12) and the swarm size (20 → 200), with fitted log-log exponents.
+
+``python -m auvopt.benchmarks.growth [--quick]`` prints the tables; :func:`growth_figure` plots
+them on log axes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from auvopt.benchmarks.evaluate import random_scenario, throughput
+from auvopt.planning.problem import AUVPathProblem
+
+__all__ = ["fit_exponent", "growth_figure", "run"]
+
+
+def fit_exponent(x, y) -> float:
+    """Slope of the least-squares line through ``(log x, log y)``: cost ~ x^slope."""
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def _run_time(scenario, pop_size: int, n_gen: int, seed: int = 1) -> float:
+    from pymoo.optimize import minimize
+
+    from auvopt.algorithms import ImprovedSPSO
+
+    problem = AUVPathProblem(scenario)
+    t0 = time.perf_counter()
+    minimize(problem, ImprovedSPSO(pop_size=pop_size), ("n_gen", n_gen), seed=seed)
+    return time.perf_counter() - t0
+
+
+def _series(label, xs, eval_us, run_s):
+    return {
+        "label": label,
+        "x": list(xs),
+        "eval_us_per_path": list(eval_us),
+        "run_s": list(run_s),
+        "eval_exponent": fit_exponent(xs, eval_us),
+        "run_exponent": fit_exponent(xs, run_s),
+    }
+
+
+def run(quick: bool = False) -> dict:
+    """Measure the three series; evaluation at batch 40, whole runs of ImprovedSPSO."""
+    t_eval = 0.05 if quick else 0.2
+    n_gen = 40 if quick else 150
+
+    obstacles = (8, 20, 50, 100, 200)
+    ev, rt = [], []
+    for k in obstacles:
+        sc = random_scenario(k, 6)
+        ev.append(1e6 / throughput(AUVPathProblem(sc), 40, t_eval))
+        rt.append(_run_time(sc, 40, n_gen))
+    result = {"obstacles": _series("obstacles (6 waypoints, swarm 40)", obstacles, ev, rt)}
+
+    waypoints = (3, 6, 9, 12)
+    ev, rt = [], []
+    for n in waypoints:
+        sc = random_scenario(8, n)
+        ev.append(1e6 / throughput(AUVPathProblem(sc), 40, t_eval))
+        rt.append(_run_time(sc, 40, n_gen))
+    result["waypoints"] = _series("waypoints (8 obstacles, swarm 40)", waypoints, ev, rt)
+
+    swarm = (20, 50, 100, 200)
+    sc = random_scenario(8, 6)
+    ev = [1e6 / throughput(AUVPathProblem(sc), m, t_eval) for m in swarm]
+    rt = [_run_time(sc, m, n_gen) for m in swarm]
+    result["swarm"] = _series("swarm size (8 obstacles, 6 waypoints)", swarm, ev, rt)
+    result["n_gen"] = n_gen
+    return result
+
+
+def growth_figure(result: dict):
+    """Three log-log panels: per-path evaluation time and whole-run time, with exponents."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
+    xlabels = {
+        "obstacles": "number of obstacles",
+        "waypoints": "number of free waypoints n",
+        "swarm": "swarm size M",
+    }
+    for ax, key in zip(axes, ("obstacles", "waypoints", "swarm"), strict=True):
+        s = result[key]
+        ax.loglog(s["x"], s["eval_us_per_path"], "o-",
+                  label=f"evaluation, µs per path (slope {s['eval_exponent']:.2f})")
+        ax.loglog(s["x"], np.array(s["run_s"]) * 1e3, "s-",
+                  label=f"whole run, ms, {result['n_gen']} generations "
+                        f"(slope {s['run_exponent']:.2f})")
+        ax.set_xlabel(xlabels[key])
+        ax.set_ylabel("time (µs per path / ms per run)")
+        ax.set_title(f"cost vs {s['label']}")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Cost growth (log-log; slope = fitted exponent)")
+    return fig
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    res = run(ap.parse_args(argv).quick)
+    for key in ("obstacles", "waypoints", "swarm"):
+        s = res[key]
+        print(f"\n{s['label']}: eval exponent {s['eval_exponent']:.2f}, "
+              f"run exponent {s['run_exponent']:.2f}")
+        for x, e, r in zip(s["x"], s["eval_us_per_path"], s["run_s"], strict=True):
+            print(f"  {x:>4}: {e:8.2f} µs/path   run {r * 1e3:8.1f} ms")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,184 @@
+"""Quality at equal budget (issue 7): every planner on every shipped scenario over 8+ seeds.
+
+Each run is :func:`auvopt.experiments.runner.plan` (the same code as ``auvopt plan``), so the
+numbers are what a user gets.  Per scenario and algorithm: feasible rate, mean / median / best
+fitness, mean path length, mean time and its ratio to pymoo's PSO, the gap of the mean fitness to
+the best path ever found for that scenario (``best_known.json``), and the same statistics after
+the CasADi polish of each run's result (:func:`auvopt.polish`), so the gain of the polish and of
+the swarm are each visible.  pyswarms' global-best PSO joins as an optional peer when installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from auvopt.benchmarks.best_known import best_known, update_best_known
+from auvopt.experiments.registry import ALGORITHMS
+from auvopt.experiments.runner import Budget, plan
+from auvopt.planning.polish import polish
+from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario, shipped_scenarios
+
+__all__ = ["run"]
+
+REFERENCE = "pymoo-pso"
+
+
+def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):
+    """pyswarms' GlobalBestPSO with its documented defaults; None if pyswarms is missing.
+
+    pyswarms draws from numpy's global generator, so it is seeded there (benchmark code only)."""
+    try:
+        import pyswarms
+    except ImportError:
+        return None
+    np.random.seed(seed)  # noqa: NPY002 - pyswarms has no generator argument
+    opt = pyswarms.single.GlobalBestPSO(
+        n_particles=pop_size,
+        dimensions=problem.n_var,
+        options={"c1": 0.5, "c2": 0.3, "w": 0.9},
+        bounds=(problem.xl, problem.xu),
+    )
+    t0 = time.perf_counter()
+    _, x = opt.optimize(problem.fitness, iters=n_evals // pop_size, verbose=False)
+    return np.asarray(x), time.perf_counter() - t0
+
+
+def _stats(values):
+    v = np.asarray(values, dtype=float)
+    return float(v.mean()), float(np.median(v)), float(v.min())
+
+
+def run(
+    quick: bool = False,
+    scenarios=None,
+    algorithms=None,
+    seeds=None,
+    n_evals: int | None = None,
+    pop_size: int = 40,
+    update: bool = True,
+) -> dict:
+    """Run the comparison; returns ``{scenario: {"best_known": F, "rows": [...]}}``.
+
+    ``update``: record a run that beats the best-known path of its scenario.
+    """
+    scenarios = scenarios or (("space1", "space2") if quick else shipped_scenarios())
+    algorithms = list(algorithms or ALGORITHMS)
+    seeds = list(seeds or (range(1, 3) if quick else range(1, 9)))
+    n_evals = n_evals or (2_000 if quick else 10_000)
+    out = {"seeds": seeds, "n_evals": n_evals, "pop_size": pop_size, "scenarios": {}}
+    for name in scenarios:
+        sc = load_scenario(name)
+        problem = AUVPathProblem(sc)
+        raw: dict[str, list] = {}
+        for algo in algorithms:
+            runs = []
+            for s in seeds:
+                r = plan(sc, algo, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s)
+                runs.append((r.x, r.report, r.time_s))
+            raw[algo] = runs
+        ps = [_pyswarms_run(problem, pop_size, n_evals, s) for s in seeds]
+        if all(p is not None for p in ps):
+            raw["pyswarms-gbest"] = [(x, problem.report(x), t) for x, t in ps]
+        rows = []
+        ref_time = np.mean([t for *_, t in raw[REFERENCE]]) if REFERENCE in raw else np.nan
+        polished_all = {}
+        for algo, runs in raw.items():
+            pol = [polish(problem, x) for x, _, _ in runs] if algo != "hybrid" else None
+            polished_all[algo] = pol
+            rows.append(_row(algo, runs, pol, ref_time))
+        known = best_known(name)
+        candidates = [
+            (rep.F, x, f"{a} seed {s}")
+            for a, runs in raw.items()
+            for (x, rep, _), s in zip(runs, seeds, strict=True)
+            if rep.feasible
+        ] + [
+            (p.report.F, p.x, f"{a} seed {s} + polish")
+            for a, pol in polished_all.items()
+            if pol
+            for p, s in zip(pol, seeds, strict=True)
+            if p.report.feasible
+        ]
+        if candidates:
+            F, x, how = min(candidates, key=lambda c: c[0])
+            if update and (known is None or F < known["fitness"]):
+                update_best_known(name, x, F, f"auvopt bench: {how}, {n_evals} evaluations")
+                known = best_known(name)
+        kF = known["fitness"] if known else np.nan
+        for row in rows:
+            row["gap_mean_pct"] = 100 * (row["mean_fitness"] / kF - 1)
+            if row.get("polished_mean_fitness") is not None:
+                row["polished_gap_mean_pct"] = 100 * (row["polished_mean_fitness"] / kF - 1)
+        out["scenarios"][name] = {"best_known": kF, "rows": rows}
+    return out
+
+
+def _row(algo, runs, polished, ref_time):
+    fit = [rep.F for _, rep, _ in runs]
+    mean, median, best = _stats(fit)
+    feas_len = [rep.length for _, rep, _ in runs if rep.feasible]
+    t = float(np.mean([t for *_, t in runs]))
+    row = {
+        "algorithm": algo,
+        "feasible": sum(rep.feasible for _, rep, _ in runs),
+        "runs": len(runs),
+        "mean_fitness": mean,
+        "median_fitness": median,
+        "best_fitness": best,
+        "mean_length_m": float(np.mean(feas_len)) if feas_len else np.nan,
+        "mean_time_s": t,
+        "time_vs_pymoo_pso": t / ref_time,
+        "polished_feasible": None,
+        "polished_mean_fitness": None,
+        "polished_best_fitness": None,
+    }
+    if polished:
+        pf = [p.report.F for p in polished]
+        row["polished_feasible"] = sum(p.report.feasible for p in polished)
+        row["polished_mean_fitness"] = float(np.mean(pf))
+        row["polished_best_fitness"] = float(np.min(pf))
+        row["polish_time_s"] = float(np.mean([p.time_s for p in polished]))
+    return row
+
+
+def format_table(result: dict, name: str) -> str:
+    """One scenario's rows as Markdown."""
+    sc = result["scenarios"][name]
+    head = (
+        "| algorithm | feasible | mean F | median F | best F | mean L (m) | mean time (s) "
+        "| time / pymoo-pso | gap to best-known | polished: feasible | polished mean F "
+        "| polished gap |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"
+    )
+    lines = [head]
+    for r in sc["rows"]:
+        pol = r["polished_mean_fitness"] is not None
+        lines.append(
+            f"| {r['algorithm']} | {r['feasible']}/{r['runs']} | {r['mean_fitness']:.4g} "
+            f"| {r['median_fitness']:.4g} | {r['best_fitness']:.4g} | {r['mean_length_m']:.1f} "
+            f"| {r['mean_time_s']:.3f} | {r['time_vs_pymoo_pso']:.2f} "
+            f"| {r['gap_mean_pct']:+.2f}% "
+            + (
+                f"| {r['polished_feasible']}/{r['runs']} | {r['polished_mean_fitness']:.4g} "
+                f"| {r['polished_gap_mean_pct']:+.2f}% |"
+                if pol
+                else "| — | — | — |"
+            )
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    res = run(ap.parse_args(argv).quick)
+    for name, sc in res["scenarios"].items():
+        print(f"\n## {name} (best known F = {sc['best_known']:.5f})\n")
+        print(format_table(res, name))
+
+
+if __name__ == "__main__":
+    main()

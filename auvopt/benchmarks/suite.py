@@ -1,0 +1,180 @@
+"""``auvopt bench``: every performance claim of the project in one run (issue 7).
+
+Sections, each printed as ratios against peers measured in the same run:
+
+1. quality at equal budget (:mod:`auvopt.benchmarks.quality`);
+2. speed: ``_evaluate`` throughput against the numpy reference (:mod:`~.evaluate`), whole-run
+   time against pymoo's PSO (from section 1), the closed-loop simulation's real-time factor and
+   its ratio against ``scipy.integrate.solve_ivp`` (:mod:`~.simulation`);
+3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`).
+
+Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import platform
+import time
+from pathlib import Path
+
+import casadi
+import numpy as np
+import pymoo
+
+import auvopt
+from auvopt.benchmarks import evaluate, growth, quality, simulation
+from auvopt.experiments.output import AtomicOutput
+
+__all__ = ["machine_info", "run_suite"]
+
+
+def machine_info() -> dict:
+    """Where the numbers come from."""
+    return {
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}",
+        "processor": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pymoo": pymoo.__version__,
+        "casadi": casadi.__version__,
+        "auvopt": auvopt.__version__,
+    }
+
+
+def _quality_figure(result: dict):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(result["scenarios"])
+    fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.8), squeeze=False,
+                             constrained_layout=True)
+    for ax, name in zip(axes[0], names, strict=True):
+        sc = result["scenarios"][name]
+        rows = sc["rows"]
+        y = np.arange(len(rows))
+        gap = [max(r["gap_mean_pct"], 1e-3) for r in rows]
+        ax.barh(y - 0.2, gap, height=0.4, label="raw")
+        pol = [max(r["polished_gap_mean_pct"], 1e-3) if r["polished_mean_fitness"] is not None
+               else np.nan for r in rows]
+        ax.barh(y + 0.2, pol, height=0.4, label="after polish")
+        ax.set_yticks(y, [f"{r['algorithm']} ({r['feasible']}/{r['runs']})" for r in rows])
+        ax.set_xscale("log")
+        ax.invert_yaxis()
+        ax.set_xlabel("gap of mean fitness to best-known (%, log)")
+        ax.set_title(f"{name}: best known F = {sc['best_known']:.4f}")
+        ax.grid(True, axis="x", which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(
+        f"Quality at equal budget: {result['n_evals']} evaluations, {len(result['seeds'])} seeds "
+        "(label: feasible runs)"
+    )
+    return fig
+
+
+def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
+    """Run every section, write the report; returns the results dictionary."""
+    t0 = time.perf_counter()
+    results = {"machine": machine_info(), "quick": quick}
+    log("[1/4] evaluation throughput ...")
+    results["evaluate"] = evaluate.run(quick)
+    log("[2/4] closed-loop simulation ...")
+    results["simulation"] = simulation.run(quick)
+    log("[3/4] quality at equal budget ...")
+    results["quality"] = quality.run(quick, update=not quick)
+    log("[4/4] cost growth ...")
+    results["growth"] = growth.run(quick)
+    results["elapsed_s"] = time.perf_counter() - t0
+    with AtomicOutput() as out:
+        out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
+        out.save_figure(out_dir / "quality.png", _quality_figure(results["quality"]))
+        out.write_text(out_dir / "report.md", report_markdown(results))
+        out.write_json(out_dir / "results.json", results)
+    return results
+
+
+def report_markdown(r: dict) -> str:
+    m = r["machine"]
+    ev = r["evaluate"]
+    sim = r["simulation"]
+    q = r["quality"]
+    lines = [
+        "# auvopt benchmark report",
+        "",
+        f"Measured {m['date']} on {m['machine']} ({m['processor']}), Python {m['python']}, "
+        f"numpy {m['numpy']}, pymoo {m['pymoo']}, CasADi {m['casadi']}, auvopt {m['auvopt']}"
+        + (" — **quick mode** (small budgets; not for quoting)." if r["quick"] else "."),
+        f"Whole suite: {r['elapsed_s']:.0f} s. Regenerate with `auvopt bench`.",
+        "",
+        "## Headline ratios",
+        "",
+        f"- `_evaluate` on space1, batch 40: **{ev['headline']['speedup']:.1f}×** the plain numpy "
+        f"implementation ({ev['headline']['kernel_paths_s']:,.0f} vs "
+        f"{ev['headline']['numpy_paths_s']:,.0f} paths/s).",
+        f"- Closed-loop simulation: **{sim['real_time_factor']:,.0f}×** faster than real time, "
+        f"**{sim['speedup_vs_solve_ivp']:,.0f}×** `scipy.integrate.solve_ivp` on the same loop.",
+    ]
+    for name, sc in q["scenarios"].items():
+        rows = {row["algorithm"]: row for row in sc["rows"]}
+        best = min(sc["rows"], key=lambda row: row["mean_fitness"])
+        parts = [f"best mean fitness: **{best['algorithm']}** ({best['mean_fitness']:.4f}, "
+                 f"{best['gap_mean_pct']:+.2f}% to best-known)"]
+        if "improved-spso" in rows:
+            parts.append(
+                f"improved-spso whole run {rows['improved-spso']['time_vs_pymoo_pso']:.2f}× "
+                "the time of pymoo's PSO"
+            )
+        lines.append(f"- {name}: " + "; ".join(parts) + ".")
+    lines += [
+        "",
+        "## 1. Quality at equal budget",
+        "",
+        f"{q['n_evals']} evaluations, population {q['pop_size']}, seeds {q['seeds'][0]}–"
+        f"{q['seeds'][-1]}, penalty fitness of SPEC §4 (lower is better; feasible paths score "
+        "about 1, infeasible ones over 100). *Gap* is the mean fitness over the best-known "
+        "fitness of the scenario (`auvopt/benchmarks/best_known.json`, the best of every "
+        "benchmark run so far, raw or polished). *Polished* applies `auvopt.polish` to each "
+        "run's result.",
+        "",
+        "![quality](quality.png)",
+        "",
+    ]
+    for name in q["scenarios"]:
+        lines += [f"### {name}", "", quality.format_table(q, name), ""]
+    lines += [
+        "## 2. Speed",
+        "",
+        "### Path evaluation (`AUVPathProblem._evaluate`), compiled kernel vs numpy reference",
+        "",
+        evaluate.format_table([ev["headline"], *ev["batch"]]),
+        "",
+        "### Closed-loop simulation",
+        "",
+        simulation.format_summary(sim),
+        "",
+        "## 3. Cost growth",
+        "",
+        "![growth](growth.png)",
+        "",
+        "| series | x | evaluation (µs/path) | whole run (ms) |",
+        "|---|---|---:|---:|",
+    ]
+    g = r["growth"]
+    for key in ("obstacles", "waypoints", "swarm"):
+        s = g[key]
+        for x, e, t in zip(s["x"], s["eval_us_per_path"], s["run_s"], strict=True):
+            lines.append(f"| {s['label']} | {x} | {e:.2f} | {t * 1e3:.1f} |")
+        lines.append(
+            f"| **fitted exponent** | | **{s['eval_exponent']:.2f}** | **{s['run_exponent']:.2f}** |"
+        )
+    lines += [
+        "",
+        f"Whole runs: ImprovedSPSO, {g['n_gen']} generations. Evaluation: batch 40 (swarm "
+        "series: batch = swarm size).",
+        "",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,17 @@
+"""Lyapunov velocity controller with saturation (SPEC §8)."""
+
+from auvopt.control.lyapunov import (
+    CONTROLLER_PARAMETERS,
+    controller_function,
+    lyapunov_function,
+    lyapunov_tau,
+    saturate,
+)
+
+__all__ = [
+    "CONTROLLER_PARAMETERS",
+    "controller_function",
+    "lyapunov_function",
+    "lyapunov_tau",
+    "saturate",
+]

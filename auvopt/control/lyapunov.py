@@ -1,0 +1,121 @@
+"""Lyapunov-based velocity controller with actuator saturation (SPEC §8).
+
+Errors ``e_u = u − u_d``, ``e_q = q − q_d``, ``e_r = r − r_d`` (``q_d``, ``r_d`` from the lookahead
+guidance, SPEC §7).  The model-based law cancels the Coriolis, damping and restoring terms::
+
+    τ_u = m11 (u̇_d − k_u e_u) − (m22 v r − m33 w q − d11 u)
+    τ_q = m55 (q̇_d − k_q e_q) − ((m33 − m11) u w − d55 q − ρg∇GM_L sin θ)
+    τ_r = m66 (ṙ_d − k_r e_r) − ((m11 − m22) u v − d66 r)
+
+so that, unsaturated, ``V = ½ (e_u² + e_q² + e_r²)`` has ``V̇ = −k_u e_u² − k_q e_q² − k_r e_r²``
+between segment switches.  ``u̇_d = 0``; ``q̇_d`` and ``ṙ_d`` are the exact time derivatives of
+the guidance laws along the model, ``∂q_d/∂x · ẋ`` (CasADi ``jtimes``), with the active segment
+held fixed.  Only the kinematic rows of ``ẋ`` enter (``q_d``, ``r_d`` depend on position and
+attitude only) and those do not depend on ``τ``, so there is no algebraic loop.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from auvopt.guidance.lookahead import (
+    desired_rates,
+    lookahead_angles,
+    path_frame_errors,
+    segment_angles,
+)
+from auvopt.vehicle.model import N_CONTROLS, N_STATES, auv_xdot
+from auvopt.vehicle.params import AUVParams
+
+__all__ = [
+    "CONTROLLER_PARAMETERS",
+    "controller_function",
+    "lyapunov_function",
+    "lyapunov_tau",
+    "saturate",
+]
+
+CONTROLLER_PARAMETERS = (
+    "k_u",
+    "k_q",
+    "k_r",
+    "k_psi",
+    "k_theta",
+    "delta_h",
+    "delta_v",
+    "u_d",
+    "tau_u_max",
+    "tau_q_max",
+    "tau_r_max",
+)
+"""Order of the controller parameter vector ``c`` of :func:`controller_function`."""
+
+
+def lyapunov_tau(x, u_d, q_d, r_d, q_d_dot, r_d_dot, k_u, k_q, k_r, params: AUVParams):
+    """Unsaturated control ``[τ_u, τ_q, τ_r]`` of SPEC §8 (N, N·m, N·m) as a CasADi vector.
+
+    ``x``: state (10); ``u_d`` (m/s), ``q_d``, ``r_d`` (rad/s) and their time derivatives
+    (rad/s²); gains ``k_u``, ``k_q``, ``k_r`` (1/s).
+    """
+    p = params
+    theta, u, v, w, q, r = x[3], x[5], x[6], x[7], x[8], x[9]
+    e_u, e_q, e_r = u - u_d, q - q_d, r - r_d
+    tau_u = p.m11 * (-k_u * e_u) - (p.m22 * v * r - p.m33 * w * q - p.d11 * u)
+    tau_q = p.m55 * (q_d_dot - k_q * e_q) - (
+        (p.m33 - p.m11) * u * w - p.d55 * q - p.rho_g_nabla_gm_l * ca.sin(theta)
+    )
+    tau_r = p.m66 * (r_d_dot - k_r * e_r) - ((p.m11 - p.m22) * u * v - p.d66 * r)
+    return ca.vertcat(tau_u, tau_q, tau_r)
+
+
+def saturate(tau, tau_max):
+    """Clip each control to ``[−τ_max_i, τ_max_i]`` (elementwise ``fmin``/``fmax``)."""
+    return ca.fmin(ca.fmax(tau, -tau_max), tau_max)
+
+
+def lyapunov_function(e_u, e_q, e_r):
+    """``V = ½ (e_u² + e_q² + e_r²)`` (SPEC §8); numpy or CasADi."""
+    return 0.5 * (e_u * e_u + e_q * e_q + e_r * e_r)
+
+
+def controller_function(params: AUVParams | None = None) -> ca.Function:
+    """The guidance + controller ``κ`` as a CasADi SX Function named ``"kappa"``.
+
+    Inputs: ``x`` (10, state), ``P0``, ``P1`` (3, the active segment's end points, m) and ``c``
+    (the parameters :data:`CONTROLLER_PARAMETERS`).  Outputs: ``tau`` (saturated, 3),
+    ``tau_raw`` (unsaturated, 3), ``guide`` = ``[ψ_d, θ_d, q_d, r_d]``,
+    ``err`` = ``[e_u, e_q, e_r]`` and ``path_err`` = ``[x_e, y_e, z_e]``.
+    """
+    if params is None:
+        params = AUVParams()
+    x = ca.SX.sym("x", N_STATES)
+    P0 = ca.SX.sym("P0", 3)
+    P1 = ca.SX.sym("P1", 3)
+    c = ca.SX.sym("c", len(CONTROLLER_PARAMETERS))
+    k = dict(zip(CONTROLLER_PARAMETERS, (c[i] for i in range(c.numel())), strict=True))
+    tau_sym = ca.SX.sym("tau", N_CONTROLS)
+
+    alpha, beta = segment_angles(P0, P1)
+    x_e, y_e, z_e = path_frame_errors(x[0:3], P0, P1)
+    psi_d, theta_d = lookahead_angles(alpha, beta, y_e, z_e, k["delta_h"], k["delta_v"])
+    q_d, r_d = desired_rates(x[4], x[3], psi_d, theta_d, k["k_psi"], k["k_theta"])
+
+    xdot = auv_xdot(x, tau_sym, params)
+    q_d_dot = ca.jtimes(q_d, x, xdot)
+    r_d_dot = ca.jtimes(r_d, x, xdot)
+    if ca.depends_on(ca.vertcat(q_d_dot, r_d_dot), tau_sym):
+        raise RuntimeError("desired-rate derivatives depend on tau: algebraic loop")
+
+    tau_raw = lyapunov_tau(
+        x, k["u_d"], q_d, r_d, q_d_dot, r_d_dot, k["k_u"], k["k_q"], k["k_r"], params
+    )
+    tau_max = ca.vertcat(k["tau_u_max"], k["tau_q_max"], k["tau_r_max"])
+    tau = saturate(tau_raw, tau_max)
+    errors = ca.vertcat(x[5] - k["u_d"], x[8] - q_d, x[9] - r_d)
+    return ca.Function(
+        "kappa",
+        [x, P0, P1, c],
+        [tau, tau_raw, ca.vertcat(psi_d, theta_d, q_d, r_d), errors, ca.vertcat(x_e, y_e, z_e)],
+        ["x", "P0", "P1", "c"],
+        ["tau", "tau_raw", "guide", "err", "path_err"],
+    )

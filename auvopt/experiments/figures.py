@@ -1,0 +1,210 @@
+"""Tracking figures of a closed-loop verification run (the paper's Figures 6 and 7, SPEC §10).
+
+Every function takes a :class:`~auvopt.sim.TrackingReport` (and, where obstacles are drawn, an
+optional :class:`~auvopt.planning.scenario.Scenario`) and returns a matplotlib ``Figure`` built
+without pyplot (no GUI backend needed; ``savefig`` renders with Agg).  NED frame: x north,
+y east, z depth, drawn increasing downward.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, setup_axes_3d
+
+__all__ = [
+    "controls_figure",
+    "errors_figure",
+    "heading_pitch_figure",
+    "projections_figure",
+    "save_tracking_figures",
+    "tracking_figures",
+    "trajectory_3d_figure",
+]
+
+PLANNED_STYLE = dict(color="tab:blue", ls="--", lw=1.4, marker="o", ms=4, label="planned path")
+ACTUAL_STYLE = dict(color="tab:red", lw=1.4, label="AUV trajectory")
+_AXIS = {0: "x north (m)", 1: "y east (m)", 2: "z depth (m)"}
+
+
+def _status(report) -> str:
+    return "verified" if report.verified else "NOT verified"
+
+
+def _switch_times(report) -> np.ndarray:
+    seg = report.segment
+    return report.t[1:][seg[1:] != seg[:-1]]
+
+
+def _mark_switches(ax, report, label=True):
+    for i, ts in enumerate(_switch_times(report)):
+        ax.axvline(
+            ts, color="0.6", lw=0.8, ls=":", label="segment switch" if label and i == 0 else None
+        )
+
+
+def _endpoints_3d(ax, W):
+    kw = dict(ls="none", mec="k", mew=0.6, clip_on=False)
+    ax.plot(*W[0][:, None], marker="^", color="tab:green", ms=10, label="start", **kw)
+    ax.plot(*W[-1][:, None], marker="*", color="gold", ms=15, label="goal", **kw)
+
+
+def trajectory_3d_figure(report, scenario=None) -> Figure:
+    """3D view: planned polyline, tracked trajectory and (to scale) the scenario's obstacles."""
+    fig = Figure(figsize=(9, 7.5))
+    fig.subplots_adjust(left=0.0, right=0.95, bottom=0.03, top=0.95)
+    ax = fig.add_subplot(projection="3d")
+    W, X = report.waypoints, report.states
+    if scenario is not None:
+        draw_obstacles_3d(ax, scenario, inflated=False, alpha=0.22)
+        setup_axes_3d(ax, scenario)
+    else:
+        pts = np.vstack([W, X[:, :3]])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        half = max(float((hi - lo).max()) / 2, 1.0)
+        mid = (lo + hi) / 2
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] + half, mid[2] - half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel(_AXIS[0])
+        ax.set_ylabel(_AXIS[1])
+        ax.set_zlabel(_AXIS[2])
+    ax.plot(X[:, 0], X[:, 1], X[:, 2], **ACTUAL_STYLE)
+    ax.plot(W[:, 0], W[:, 1], W[:, 2], **PLANNED_STYLE)
+    _endpoints_3d(ax, W)
+    where = f" — {scenario.name}" if scenario is not None else ""
+    ax.set_title(f"Closed-loop tracking{where} ({_status(report)})")
+    ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def projections_figure(report, scenario=None) -> Figure:
+    """xy, xz and yz projections of planned and tracked paths over the obstacles (to scale)."""
+    fig = Figure(figsize=(14, 6.8), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.3))
+    axes = [fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])]
+    W, X = report.waypoints, report.states
+    for ax, plane, (i, j) in zip(axes, ("xy", "xz", "yz"), ((0, 1), (0, 2), (1, 2)), strict=True):
+        if scenario is not None:
+            draw_obstacles_2d(ax, scenario, plane, inflated=False, alpha=0.3)
+        else:
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel(_AXIS[i])
+            ax.set_ylabel(_AXIS[j])
+            if j == 2:
+                ax.invert_yaxis()
+        ax.plot(X[:, i], X[:, j], **ACTUAL_STYLE)
+        ax.plot(W[:, i], W[:, j], **PLANNED_STYLE)
+        ax.plot(W[0, i], W[0, j], "^", color="tab:green", ms=8, label="start")
+        ax.plot(W[-1, i], W[-1, j], "*", color="k", ms=11, label="goal")
+        ax.set_title(f"{plane} projection")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    where = f" — {scenario.name}" if scenario is not None else ""
+    fig.suptitle(f"Planned vs tracked path, projections{where} (obstacles not inflated)")
+    return fig
+
+
+def heading_pitch_figure(report) -> Figure:
+    """Desired vs actual heading ψ and pitch θ (deg) over time, segment switches marked."""
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    ax_psi, ax_th = fig.subplots(2, 1, sharex=True)
+    psi = report.psi
+    psi_d = psi + np.arctan2(np.sin(report.psi_d - psi), np.cos(report.psi_d - psi))
+    ax_psi.plot(report.t, np.degrees(psi_d), color="tab:blue", ls="--", label="desired ψ_d")
+    ax_psi.plot(report.t, np.degrees(psi), color="tab:red", label="actual ψ")
+    ax_psi.set_ylabel("heading ψ (deg)")
+    ax_psi.set_title("Heading: desired vs actual")
+    ax_th.plot(report.t, np.degrees(report.theta_d), color="tab:blue", ls="--", label="desired θ_d")
+    ax_th.plot(report.t, np.degrees(report.theta), color="tab:red", label="actual θ")
+    ax_th.set_ylabel("pitch θ (deg, nose up +)")
+    ax_th.set_xlabel("time t (s)")
+    ax_th.set_title("Pitch: desired vs actual")
+    for ax in (ax_psi, ax_th):
+        _mark_switches(ax, report)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def errors_figure(report) -> Figure:
+    """Tracking errors over time: offsets from the polyline and path-frame errors y_e, z_e."""
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    ax_off, ax_pf = fig.subplots(2, 1, sharex=True)
+    ax_off.plot(report.t, report.cross_track, color="tab:red", label="cross-track (horizontal)")
+    ax_off.plot(report.t, report.vertical, color="tab:purple", label="vertical")
+    ax_off.set_ylabel("offset from planned path (m)")
+    ax_off.set_title(
+        f"Deviation from the polyline — cross-track RMS {report.cross_track_rms:.2f} m "
+        f"(max {report.cross_track_max:.2f}), vertical RMS {report.vertical_rms:.2f} m "
+        f"(max {report.vertical_max:.2f})"
+    )
+    ax_pf.plot(report.t, report.path_errors[:, 1], color="tab:orange", label="y_e (> 0: right)")
+    ax_pf.plot(report.t, report.path_errors[:, 2], color="tab:cyan", label="z_e (> 0: below)")
+    ax_pf.axhline(0.0, color="k", lw=0.6)
+    ax_pf.set_ylabel("path-frame error (m)")
+    ax_pf.set_xlabel("time t (s)")
+    ax_pf.set_title("Cross- and vertical-track errors in the active segment's frame")
+    for ax in (ax_off, ax_pf):
+        _mark_switches(ax, report)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def controls_figure(report) -> Figure:
+    """Control inputs τ_u, τ_q, τ_r over time with the actuator limits."""
+    fig = Figure(figsize=(10, 7.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    s = report.settings
+    rows = (
+        ("τ_u (N)", s["tau_u_max"], "surge force"),
+        ("τ_q (N·m)", s["tau_q_max"], "pitch moment"),
+        ("τ_r (N·m)", s["tau_r_max"], "yaw moment"),
+    )
+    for i, (ax, (label, lim, what)) in enumerate(zip(axes, rows, strict=True)):
+        ax.plot(report.t, report.taus[:, i], color="tab:green", label=f"applied {what}")
+        peak = float(np.abs(report.taus[:, i]).max())
+        top = 1.15 * max(min(lim, 4.0 * peak), peak, 1e-6)
+        off = " (off scale)" if lim > top else ""
+        ax.axhline(lim, color="k", ls="--", lw=0.8, label=f"actuator limit ±{lim:g}{off}")
+        ax.axhline(-lim, color="k", ls="--", lw=0.8)
+        ax.set_ylim(-top, top)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        _mark_switches(ax, report, label=False)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time t (s)")
+    axes[0].set_title(
+        f"Control inputs — effort ∫Σ(τ/τ_max)² dt = {report.control_effort:.2f} s, "
+        f"saturated {100 * report.saturated.mean():.1f} % of the time"
+    )
+    return fig
+
+
+def tracking_figures(report, scenario=None) -> dict[str, Figure]:
+    """All tracking figures by name: ``trajectory_3d``, ``projections``, ``heading_pitch``,
+    ``errors``, ``controls``."""
+    return {
+        "trajectory_3d": trajectory_3d_figure(report, scenario),
+        "projections": projections_figure(report, scenario),
+        "heading_pitch": heading_pitch_figure(report),
+        "errors": errors_figure(report),
+        "controls": controls_figure(report),
+    }
+
+
+def save_tracking_figures(report, scenario, out_dir, dpi: int = 120) -> list[Path]:
+    """Write every tracking figure as ``track_<name>.png`` into ``out_dir``; returns the paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in tracking_figures(report, scenario).items():
+        path = out / f"track_{name}.png"
+        fig.savefig(path, dpi=dpi)
+        paths.append(path)
+    return paths

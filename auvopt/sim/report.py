@@ -1,0 +1,129 @@
+"""The tracking report of a closed-loop verification run (SPEC §9, §11)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = ["TrackingReport"]
+
+
+def _json_value(value):
+    if isinstance(value, np.ndarray):
+        return _json_value(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [_json_value(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _json_value(v) for k, v in value.items()}
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingReport:
+    """Result of :func:`auvopt.simulate` (SPEC §9).
+
+    Time series have one row per sample ``t[i] = i · dt`` (``N`` samples, the last one the arrival
+    at the goal, the end of the run at ``t_max`` or the last finite state before divergence).
+    Controls and guidance quantities at sample ``i`` are those the controller computes at
+    ``states[i]`` with the segment active after the switching test at that sample.
+    Arrays are read-only.  Units: SI (m, s, rad, N, N·m).
+    """
+
+    t: np.ndarray
+    """Sample times (s), ``(N,)``."""
+    states: np.ndarray
+    """AUV states ``[x, y, z, θ, ψ, u, v, w, q, r]``, ``(N, 10)``."""
+    taus: np.ndarray
+    """Applied (saturated) controls ``[τ_u, τ_q, τ_r]``, ``(N, 3)``."""
+    taus_raw: np.ndarray
+    """Unsaturated controller output, ``(N, 3)``."""
+    psi_d: np.ndarray
+    """Desired heading ψ_d (rad), ``(N,)``."""
+    theta_d: np.ndarray
+    """Desired pitch θ_d (rad), ``(N,)``."""
+    psi: np.ndarray
+    """Actual heading ψ (rad), ``(N,)``."""
+    theta: np.ndarray
+    """Actual pitch θ (rad), ``(N,)``."""
+    q_d: np.ndarray
+    """Desired pitch rate (rad/s), ``(N,)``."""
+    r_d: np.ndarray
+    """Desired yaw rate (rad/s), ``(N,)``."""
+    velocity_errors: np.ndarray
+    """``[e_u, e_q, e_r]`` of SPEC §8, ``(N, 3)``."""
+    path_errors: np.ndarray
+    """``[x_e, y_e, z_e]`` in the active segment's path frame (m), ``(N, 3)`` (SPEC §7)."""
+    segment: np.ndarray
+    """Index k of the active segment, ``(N,)`` int."""
+    saturated: np.ndarray
+    """Whether any control was clipped at that sample, ``(N,)`` bool."""
+    cross_track: np.ndarray
+    """Horizontal offset from the nearest point of the planned polyline (m), ``(N,)``."""
+    vertical: np.ndarray
+    """Vertical offset from the nearest point of the planned polyline (m), ``(N,)``."""
+    waypoints: np.ndarray
+    """The planned polyline (start and goal included), ``(n, 3)``."""
+    cross_track_rms: float
+    cross_track_max: float
+    vertical_rms: float
+    vertical_max: float
+    control_effort: float
+    """∫ Σ_i (τ_i / τ_i,max)² dt (s), trapezoidal rule."""
+    time_to_goal: float | None
+    """Time of arrival within R_acc of the goal (s); None if not reached."""
+    reached_goal: bool
+    min_clearance: float
+    """Smallest signed distance (m) of the sampled trajectory to the non-inflated obstacles
+    (negative inside one); ``inf`` without a scenario or obstacles (``None`` in JSON)."""
+    inside_space: bool
+    """The trajectory stayed within the scenario's space (no surface breach); True without one."""
+    diverged: bool
+    """The simulation produced a non-finite or absurd state and was stopped."""
+    verified: bool
+    """reached_goal and min_clearance > 0 and inside_space (and not diverged), SPEC §9."""
+    status: str
+    """One line: how the run ended."""
+    t_max: float
+    """The time limit of the run, 3 L / u_d by default (s)."""
+    path_length: float
+    """Length L of the planned polyline (m)."""
+    scenario: str | None
+    """Name of the scenario checked against, if any."""
+    settings: dict
+    """The TrackingSettings used (as a dict)."""
+    backend: str
+    """Integrator back end that ran (``"compiled"`` or ``"vm"``)."""
+    wall_time_s: float
+    """Wall-clock time of the integration (s)."""
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples N."""
+        return int(self.t.shape[0])
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time over wall-clock integration time."""
+        return float(self.t[-1]) / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    def summary(self) -> dict:
+        """The scalar fields only, JSON-safe."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (np.ndarray, dict)):
+                out[f.name] = _json_value(value)
+        return out
+
+    def to_dict(self) -> dict:
+        """Every field, JSON-safe: arrays as lists, non-finite numbers as None."""
+        return {f.name: _json_value(getattr(self, f.name)) for f in fields(self)}

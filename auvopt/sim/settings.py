@@ -1,0 +1,129 @@
+"""Settings of the closed-loop verification (SPEC §7–9), one validated frozen dataclass."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+
+from auvopt.control.lyapunov import CONTROLLER_PARAMETERS
+from auvopt.vehicle.params import TAU_Q_MAX, TAU_R_MAX, TAU_U_MAX, AUVParams
+
+__all__ = ["BACKENDS", "SettingsError", "TrackingSettings"]
+
+BACKENDS = ("auto", "compiled", "vm")
+"""Integrator back ends: ``"compiled"`` = CasADi-generated C built with the system C compiler
+(cached on disk), ``"vm"`` = CasADi's SX virtual machine, ``"auto"`` = compiled when a compiler
+works, else the VM."""
+
+
+class SettingsError(ValueError):
+    """Invalid tracking settings or override keyword (the message names the field and value)."""
+
+
+_POSITIVE = (
+    "k_u",
+    "k_q",
+    "k_r",
+    "k_psi",
+    "k_theta",
+    "delta_h",
+    "delta_v",
+    "R_acc",
+    "dt",
+    "u_d",
+    "t_max_factor",
+    "tau_u_max",
+    "tau_q_max",
+    "tau_r_max",
+)
+
+
+@dataclass(frozen=True)
+class TrackingSettings:
+    """Gains, guidance, integration and actuator settings of :func:`auvopt.simulate`.
+
+    Every number must be finite and > 0; ``chunk`` an integer ≥ 1; ``backend`` one of
+    :data:`BACKENDS`; ``vehicle`` an :class:`~auvopt.vehicle.AUVParams`.
+    """
+
+    k_u: float = 0.5
+    """Surge-speed error gain (1/s), SPEC §8."""
+    k_q: float = 2.0
+    """Pitch-rate error gain (1/s), SPEC §8."""
+    k_r: float = 2.0
+    """Yaw-rate error gain (1/s), SPEC §8."""
+    k_psi: float = 0.6
+    """Heading guidance gain k_ψ (1/s), SPEC §7."""
+    k_theta: float = 0.6
+    """Pitch guidance gain k_θ (1/s), SPEC §7."""
+    delta_h: float = 15.0
+    """Horizontal lookahead distance Δ_h (m), SPEC §7."""
+    delta_v: float = 15.0
+    """Vertical lookahead distance Δ_v (m), SPEC §7."""
+    R_acc: float = 8.0
+    """Acceptance radius R_acc for switching and for the goal (m), SPEC §7."""
+    dt: float = 0.05
+    """Fixed RK4 step (s), SPEC §9."""
+    u_d: float = 1.5
+    """Desired surge speed (m/s), SPEC §6."""
+    t_max_factor: float = 3.0
+    """The run stops at t_max = t_max_factor · L / u_d (s) if the goal is not reached, SPEC §9."""
+    tau_u_max: float = TAU_U_MAX
+    """Surge force limit (N), SPEC §6."""
+    tau_q_max: float = TAU_Q_MAX
+    """Pitch moment limit (N·m), SPEC §6."""
+    tau_r_max: float = TAU_R_MAX
+    """Yaw moment limit (N·m), SPEC §6."""
+    vehicle: AUVParams = field(default_factory=AUVParams)
+    """Vehicle parameters of the simulated model, SPEC §6."""
+    chunk: int = 1000
+    """RK4 steps integrated per call of the generated integrator (a horizon)."""
+    backend: str = "auto"
+    """Integrator back end, one of :data:`BACKENDS`."""
+
+    def __post_init__(self):
+        for name in _POSITIVE:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SettingsError(f"TrackingSettings.{name} = {value!r}: must be a real number")
+            if not (math.isfinite(value) and value > 0):
+                raise SettingsError(f"TrackingSettings.{name} = {value!r}: must be finite and > 0")
+            object.__setattr__(self, name, float(value))
+        if not isinstance(self.vehicle, AUVParams):
+            raise SettingsError(
+                f"TrackingSettings.vehicle = {self.vehicle!r}: must be an AUVParams"
+            )
+        if isinstance(self.chunk, bool) or not isinstance(self.chunk, int) or self.chunk < 1:
+            raise SettingsError(f"TrackingSettings.chunk = {self.chunk!r}: must be an integer >= 1")
+        if self.backend not in BACKENDS:
+            raise SettingsError(
+                f"TrackingSettings.backend = {self.backend!r}: must be one of {', '.join(BACKENDS)}"
+            )
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of the fields (the valid override keywords of :func:`auvopt.simulate`)."""
+        return tuple(f.name for f in fields(cls))
+
+    def with_overrides(self, **overrides) -> TrackingSettings:
+        """A copy with the named fields replaced; an unknown name raises :class:`SettingsError`."""
+        known = self.field_names()
+        unknown = sorted(set(overrides) - set(known))
+        if unknown:
+            raise SettingsError(
+                f"unknown tracking setting(s) {', '.join(unknown)} (known: {', '.join(known)})"
+            )
+        return replace(self, **overrides) if overrides else self
+
+    def controller_vector(self) -> list[float]:
+        """The controller parameter vector in the order of ``CONTROLLER_PARAMETERS``."""
+        return [getattr(self, name) for name in CONTROLLER_PARAMETERS]
+
+    @property
+    def tau_max(self) -> tuple[float, float, float]:
+        """Actuator limits ``(τ_u, τ_q, τ_r)`` (N, N·m, N·m)."""
+        return (self.tau_u_max, self.tau_q_max, self.tau_r_max)
+
+    def to_dict(self) -> dict:
+        """JSON-safe dict of every field (``vehicle`` as a nested dict)."""
+        return asdict(self)

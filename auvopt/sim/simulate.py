@@ -1,0 +1,285 @@
+"""Closed-loop verification of a planned path: :func:`simulate` (SPEC §9, §11)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from auvopt.guidance.lookahead import segment_angles
+from auvopt.sim.integrator import N_Z, closed_loop
+from auvopt.sim.report import TrackingReport
+from auvopt.sim.settings import SettingsError, TrackingSettings
+from auvopt.vehicle.model import N_STATES
+
+__all__ = [
+    "WaypointsError",
+    "initial_state",
+    "obstacle_clearance",
+    "polyline_offsets",
+    "simulate",
+]
+
+MAX_LINEAR_SPEED = 50.0
+"""A state with |u|, |v| or |w| above this (m/s) counts as diverged."""
+MAX_ANGULAR_RATE = 20.0
+"""A state with |q| or |r| above this (rad/s) counts as diverged."""
+MAX_PITCH = math.radians(85.0)
+"""A state with |θ| above this (rad) counts as diverged (ψ̇ = r / cos θ is singular at 90°)."""
+
+
+class WaypointsError(ValueError):
+    """The waypoints (or the initial state) given to :func:`simulate` are invalid."""
+
+
+def _check_waypoints(waypoints) -> np.ndarray:
+    try:
+        W = np.array(waypoints, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise WaypointsError(f"waypoints must be an (N, 3) array of numbers ({exc})") from None
+    if W.ndim != 2 or W.shape[1] != 3:
+        raise WaypointsError(f"waypoints must have shape (N, 3), got {W.shape}")
+    if not np.all(np.isfinite(W)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(W), axis=1))[0])
+        raise WaypointsError(f"waypoint {bad} = {W[bad].tolist()} is not finite")
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(W, axis=0), axis=1) > 1e-9])
+    W = W[keep]
+    if W.shape[0] < 2:
+        raise WaypointsError(
+            f"need at least two distinct waypoints (start and goal), got {W.shape[0]}"
+        )
+    return W
+
+
+def _check_x0(x0) -> np.ndarray:
+    try:
+        x = np.array(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise WaypointsError(f"x0 must be 10 numbers ({exc})") from None
+    if x.shape != (N_STATES,) or not np.all(np.isfinite(x)):
+        raise WaypointsError(f"x0 must be 10 finite numbers, got {x.tolist()}")
+    return x
+
+
+def initial_state(waypoints: np.ndarray) -> np.ndarray:
+    """SPEC §6 initial state: at the start, pointing at the first waypoint, at rest."""
+    W = np.asarray(waypoints, dtype=float)
+    alpha, beta = segment_angles(W[0], W[1])
+    x0 = np.zeros(N_STATES)
+    x0[0:3] = W[0]
+    x0[3], x0[4] = beta, alpha
+    return x0
+
+
+def polyline_offsets(points: np.ndarray, waypoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal and vertical offset (m) of each point from its nearest polyline point.
+
+    ``points`` ``(N, 3)``; the nearest point is the 3D-closest point on any segment; the offset
+    ``p − nearest`` is split into ``hypot(dx, dy)`` and ``|dz|``.
+    """
+    P = np.asarray(points, dtype=float)[:, None, :]
+    A = waypoints[:-1][None]
+    D = np.diff(waypoints, axis=0)[None]
+    dd = np.sum(D * D, axis=-1)
+    s = np.clip(np.sum((P - A) * D, axis=-1) / dd, 0.0, 1.0)
+    off = P - (A + s[..., None] * D)
+    best = np.argmin(np.sum(off * off, axis=-1), axis=1)
+    o = off[np.arange(off.shape[0]), best]
+    return np.hypot(o[:, 0], o[:, 1]), np.abs(o[:, 2])
+
+
+def obstacle_clearance(points: np.ndarray, scenario) -> float:
+    """Smallest signed distance (m) of ``points`` ``(N, 3)`` to the non-inflated obstacles.
+
+    Sphere: ``‖p − c‖ − r``; box: the exact signed distance of an axis-aligned box (negative
+    inside).  ``inf`` without obstacles.
+    """
+    P = np.asarray(points, dtype=float)
+    best = math.inf
+    centres, radii = scenario.sphere_arrays(inflated=False)
+    if len(radii):
+        d = np.linalg.norm(P[:, None, :] - centres[None], axis=-1) - radii
+        best = min(best, float(d.min()))
+    lo, hi = scenario.box_arrays(inflated=False)
+    if len(lo):
+        q = np.maximum(lo[None] - P[:, None, :], P[:, None, :] - hi[None])
+        outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+        inside = np.minimum(q.max(axis=-1), 0.0)
+        best = min(best, float((outside + inside).min()))
+    return best
+
+
+def _first_bad(Z: np.ndarray, start: np.ndarray, reach: float) -> int | None:
+    """Index of the first non-finite or absurd state column of ``Z`` (12 × n), or None."""
+    X = Z[:N_STATES]
+    bad = ~np.all(np.isfinite(X), axis=0)
+    with np.errstate(invalid="ignore"):
+        bad |= np.any(np.abs(X[5:8]) > MAX_LINEAR_SPEED, axis=0)
+        bad |= np.any(np.abs(X[8:10]) > MAX_ANGULAR_RATE, axis=0)
+        bad |= np.abs(X[3]) > MAX_PITCH
+        bad |= np.linalg.norm(X[0:3] - start[:, None], axis=0) > reach
+    idx = np.flatnonzero(bad)
+    return int(idx[0]) if idx.size else None
+
+
+def _resolve_scenario(scenario):
+    if scenario is None or not isinstance(scenario, (str, bytes)) and hasattr(scenario, "lower"):
+        return scenario
+    from auvopt.planning.scenario import load_scenario
+
+    return load_scenario(scenario)
+
+
+def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -> TrackingReport:
+    """Fly the planned polyline in closed loop and report whether it is verified (SPEC §9).
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (N, 3)
+        The planned path, start and goal included (m, NED, z down).  Consecutive duplicate
+        points are merged.  At least two distinct finite points.
+    scenario : Scenario or str, optional
+        When given (or its name/path), the clearance to its non-inflated obstacles and the
+        containment in its space are checked.
+    settings : TrackingSettings, optional
+        Defaults to ``TrackingSettings()``.
+    x0 : array_like, shape (10,), optional
+        Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (SPEC §6).
+    **overrides
+        Fields of :class:`TrackingSettings` to replace (an unknown name raises
+        :class:`~auvopt.sim.settings.SettingsError`).
+
+    The vehicle starts at rest at ``waypoints[0]`` pointing at ``waypoints[1]`` and runs until it
+    is within ``R_acc`` of the goal on the last segment or until ``t_max = t_max_factor · L / u_d``.
+    A non-finite or absurd state stops the run as diverged (not verified).
+    """
+    if settings is None:
+        settings = TrackingSettings()
+    if not isinstance(settings, TrackingSettings):
+        raise SettingsError(f"settings must be a TrackingSettings, got {type(settings).__name__}")
+    settings = settings.with_overrides(**overrides)
+    W = _check_waypoints(waypoints)
+    scenario = _resolve_scenario(scenario)
+
+    loop = closed_loop(settings.vehicle, W.shape[0], settings.chunk, settings.backend)
+    p = loop.parameter_vector(settings, W)
+    length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
+    t_max = settings.t_max_factor * length / settings.u_d
+    n_max = math.ceil(t_max / settings.dt - 1e-9)
+    reach = 10.0 * length + 1000.0
+
+    z = np.zeros(N_Z)
+    z[:N_STATES] = initial_state(W) if x0 is None else _check_x0(x0)
+    Zs, Os = [z[:, None]], []
+    n_done = 0
+    end = None
+    diverged = False
+    tic = time.perf_counter()
+    runner = loop.runner(p)
+    while n_done < n_max:
+        Zc, Oc = runner.run(z)
+        Zc, Oc = Zc.copy(), Oc.copy()
+        Zs.append(Zc)
+        Os.append(Oc)
+        bad = _first_bad(Zc, W[0], reach)
+        hit = np.flatnonzero(Oc[-1] > 0.5)
+        if hit.size and (bad is None or hit[0] <= bad):
+            end = n_done + int(hit[0])
+            break
+        if bad is not None:
+            end, diverged = n_done + bad, True
+            break
+        n_done += loop.chunk
+        z = Zc[:, -1]
+    Z = np.hstack(Zs)
+    O = np.hstack(Os)
+    reached = end is not None and not diverged
+    if end is None:
+        end = n_max
+    Z = Z[:, : end + 1]
+    if O.shape[1] < Z.shape[1]:
+        O = np.hstack([O, loop.step(Z[:, -1], p)[1].full()])
+    O = O[:, : Z.shape[1]]
+    wall = time.perf_counter() - tic
+
+    return _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, loop, wall)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a * a))) if a.size else 0.0
+
+
+def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, loop, wall):
+    n = Z.shape[1]
+    t = np.arange(n) * settings.dt
+    X = Z[:N_STATES].T
+    taus = O[0:3].T
+    taus_raw = O[3:6].T
+    cross, vert = polyline_offsets(X[:, 0:3], W)
+    tau_max = np.array(settings.tau_max)
+    effort = float(np.trapezoid(np.sum((taus / tau_max) ** 2, axis=1), t)) if n > 1 else 0.0
+    if scenario is not None:
+        clearance = obstacle_clearance(X[:, 0:3], scenario)
+        lo, hi = np.array(scenario.lower), np.array(scenario.upper)
+        inside = bool(np.all((X[:, 0:3] >= lo) & (X[:, 0:3] <= hi)))
+        name = scenario.name
+    else:
+        clearance, inside, name = math.inf, True, None
+    verified = bool(reached and not diverged and clearance > 0 and inside)
+    if diverged:
+        status = f"diverged at t = {t[-1] + settings.dt:.2f} s (non-finite or absurd state)"
+    elif reached:
+        status = f"goal reached at t = {t[-1]:.2f} s"
+    else:
+        status = f"goal not reached by t_max = {t_max:.2f} s"
+    if reached and not verified:
+        reasons = []
+        if not clearance > 0:
+            reasons.append(f"clearance {clearance:.3f} m <= 0")
+        if not inside:
+            reasons.append("left the space")
+        status += "; not verified: " + ", ".join(reasons)
+    return TrackingReport(
+        t=_readonly(t),
+        states=_readonly(X),
+        taus=_readonly(taus),
+        taus_raw=_readonly(taus_raw),
+        psi_d=_readonly(O[6]),
+        theta_d=_readonly(O[7]),
+        psi=_readonly(X[:, 4]),
+        theta=_readonly(X[:, 3]),
+        q_d=_readonly(O[8]),
+        r_d=_readonly(O[9]),
+        velocity_errors=_readonly(O[10:13].T),
+        path_errors=_readonly(O[13:16].T),
+        segment=_readonly(np.rint(O[16]).astype(int)),
+        saturated=_readonly(np.any(np.abs(taus_raw - taus) > 1e-12, axis=1)),
+        cross_track=_readonly(cross),
+        vertical=_readonly(vert),
+        waypoints=_readonly(W),
+        cross_track_rms=_rms(cross),
+        cross_track_max=float(cross.max()),
+        vertical_rms=_rms(vert),
+        vertical_max=float(vert.max()),
+        control_effort=effort,
+        time_to_goal=float(t[-1]) if reached else None,
+        reached_goal=bool(reached),
+        min_clearance=float(clearance),
+        inside_space=inside,
+        diverged=bool(diverged),
+        verified=verified,
+        status=status,
+        t_max=float(t_max),
+        path_length=length,
+        scenario=name,
+        settings=settings.to_dict(),
+        backend=loop.backend,
+        wall_time_s=float(wall),
+    )

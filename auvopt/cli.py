@@ -211,21 +211,31 @@ def cmd_bench(args) -> int:
 # --- study -------------------------------------------------------------------------------------
 def cmd_study(args) -> int:
     from auvopt.experiments.runner import Budget
-    from auvopt.experiments.study import grid_settings, parse_grid, study, summary_table
+    from auvopt.experiments.study import (
+        StudyFailedError,
+        grid_settings,
+        parse_grid,
+        study,
+        summary_table,
+    )
 
     if not args.out.endswith(".csv"):
         raise BadInputError(f"--out {args.out}: expected a .csv file")
     settings = grid_settings(args.algorithm, parse_grid(args.grid))
-    result = study(
-        args.scenario,
-        settings,
-        args.out,
-        runs=args.runs,
-        budget=Budget(n_evals=args.evals),
-        pop_size=args.pop,
-        scheduler=args.scheduler,
-        n_workers=args.workers,
-    )
+    try:
+        result = study(
+            args.scenario,
+            settings,
+            args.out,
+            runs=args.runs,
+            budget=Budget(n_evals=args.evals),
+            pop_size=args.pop,
+            scheduler=args.scheduler,
+            n_workers=args.workers,
+        )
+    except StudyFailedError as exc:
+        print(f"auvopt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return EXIT_ERROR
     print(summary_table(result))
     best = result.best()
     print(
@@ -304,18 +314,25 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PARAM=V1,V2,...",
         help="an algorithm keyword and its values (repeat for a grid)",
     )
-    p.add_argument("--runs", type=_positive_int, required=True, help="runs per setting")
+    p.add_argument(
+        "--runs", type=_positive_int, required=True, metavar="R", help="runs per setting"
+    )
     p.add_argument(
         "--evals",
         type=_positive_int,
         default=10_000,
+        metavar="E",
         help="budget in evaluations (default 10000)",
     )
     p.add_argument("--pop", type=_positive_int, default=40, help="swarm size unless gridded (40)")
-    p.add_argument("--out", required=True, help="the CSV (resumed if it exists)")
+    p.add_argument(
+        "--out", required=True, metavar="FILE.csv", help="the CSV (resumed if it exists)"
+    )
     p.add_argument(
         "--scheduler",
-        help="address of an existing dask scheduler (default: a local cluster)",
+        metavar="ADDRESS",
+        help="an existing dask scheduler, e.g. tcp://host:8786 (default: a local cluster; "
+        "'sync': no dask, in this process)",
     )
     p.add_argument(
         "--workers",

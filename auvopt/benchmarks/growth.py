@@ -77,12 +77,10 @@ def run(quick: bool = False) -> dict:
 
 def growth_figure(result: dict):
     """Three log-log panels: per-path evaluation time and whole-run time, with exponents."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6), constrained_layout=True)
+    fig = Figure(figsize=(15, 4.6), layout="constrained")
+    axes = fig.subplots(1, 3)
     xlabels = {
         "obstacles": "number of obstacles",
         "waypoints": "number of free waypoints n",

@@ -45,14 +45,11 @@ def machine_info() -> dict:
 
 
 def _quality_figure(result: dict):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     names = list(result["scenarios"])
-    fig, axes = plt.subplots(1, len(names), figsize=(5.5 * len(names), 4.8), squeeze=False,
-                             constrained_layout=True)
+    fig = Figure(figsize=(5.5 * len(names), 4.8), layout="constrained")
+    axes = fig.subplots(1, len(names), squeeze=False)
     for ax, name in zip(axes[0], names, strict=True):
         sc = result["scenarios"][name]
         rows = sc["rows"]

@@ -64,10 +64,8 @@ class AtomicOutput:
         )
 
     def save_figure(self, destination: str | Path, fig, dpi: int = 130) -> Path:
-        import matplotlib.pyplot as plt
-
+        """Render a matplotlib ``Figure`` to PNG (Agg, no GUI backend involved)."""
         fig.savefig(self.path(destination), dpi=dpi)
-        plt.close(fig)
         return Path(destination)
 
     def __enter__(self) -> AtomicOutput:

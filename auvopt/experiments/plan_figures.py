@@ -4,17 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import matplotlib
+import matplotlib as mpl
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from auvopt.experiments.scene import (  # noqa: E402
-    draw_obstacles_2d,
-    draw_obstacles_3d,
-    setup_axes_3d,
-)
+from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, setup_axes_3d
 
 __all__ = ["convergence_figure", "paths_figure"]
 
@@ -22,7 +16,7 @@ __all__ = ["convergence_figure", "paths_figure"]
 def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = None):
     """The given waypoint polylines ``{label: (N, 3)}`` in 3D over the obstacles, with xy and xz
     projections."""
-    fig = plt.figure(figsize=(14, 9.5), constrained_layout=True)
+    fig = Figure(figsize=(14, 9.5), layout="constrained")
     fig.get_layout_engine().set(wspace=0.08)
     gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
@@ -31,7 +25,7 @@ def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = 
     for ax, plane in zip(axes2, ("xy", "xz"), strict=True):
         draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12)
         draw_obstacles_2d(ax, scenario, plane)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colors = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (label, P) in enumerate(paths.items()):
         P = np.asarray(P)
         c = colors[k % len(colors)]
@@ -65,7 +59,8 @@ def convergence_figure(
     ``curves`` maps a label to a list of ``(history_evals, history)`` pairs, one per run; runs are
     interpolated onto a common evaluation grid (step-wise: the best so far holds until improved).
     """
-    fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    fig = Figure(figsize=(8, 5), layout="constrained")
+    ax = fig.add_subplot()
     for label, runs in curves.items():
         grid = np.unique(np.concatenate([np.asarray(e) for e, _ in runs]))
         values = np.array([_step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])

@@ -130,7 +130,8 @@ def _read_plan(path: str):
     try:
         W = np.asarray(data["waypoints"], dtype=float)
     except (TypeError, ValueError):
-        raise BadInputError(f"{p}: waypoints = {str(data['waypoints'])[:60]}: not numbers") from None
+        shown = str(data["waypoints"])[:60]
+        raise BadInputError(f"{p}: waypoints = {shown}: not numbers") from None
     if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.isfinite(W).all():
         raise BadInputError(f"{p}: waypoints: expected a list of >= 2 finite [x, y, z] points")
     scenario = Scenario.from_toml(data["scenario_toml"], source=f"{p}:scenario_toml")

@@ -82,9 +82,7 @@ def test_budget_and_registry_validation():
         make_algorithm("annealing")
     with pytest.raises(ValueError, match="pop_size"):
         make_algorithm("de", pop_size=0)
-    assert {"k_max", "sigma", "t_min", "lambda1", "pop_size"} <= algorithm_keywords(
-        "improved-spso"
-    )
+    assert {"k_max", "sigma", "t_min", "lambda1", "pop_size"} <= algorithm_keywords("improved-spso")
 
 
 @pytest.mark.parametrize("name", ["improved-spso", "spso2011", "pso", "pymoo-pso", "ga", "de",

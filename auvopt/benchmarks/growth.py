@@ -88,11 +88,18 @@ def growth_figure(result: dict):
     }
     for ax, key in zip(axes, ("obstacles", "waypoints", "swarm"), strict=True):
         s = result[key]
-        ax.loglog(s["x"], s["eval_us_per_path"], "o-",
-                  label=f"evaluation, µs per path (slope {s['eval_exponent']:.2f})")
-        ax.loglog(s["x"], np.array(s["run_s"]) * 1e3, "s-",
-                  label=f"whole run, ms, {result['n_gen']} generations "
-                        f"(slope {s['run_exponent']:.2f})")
+        ax.loglog(
+            s["x"],
+            s["eval_us_per_path"],
+            "o-",
+            label=f"evaluation, µs per path (slope {s['eval_exponent']:.2f})",
+        )
+        ax.loglog(
+            s["x"],
+            np.array(s["run_s"]) * 1e3,
+            "s-",
+            label=f"whole run, ms, {result['n_gen']} generations (slope {s['run_exponent']:.2f})",
+        )
         ax.set_xlabel(xlabels[key])
         ax.set_ylabel("time (µs per path / ms per run)")
         ax.set_title(f"cost vs {s['label']}")
@@ -108,8 +115,10 @@ def main(argv=None) -> None:
     res = run(ap.parse_args(argv).quick)
     for key in ("obstacles", "waypoints", "swarm"):
         s = res[key]
-        print(f"\n{s['label']}: eval exponent {s['eval_exponent']:.2f}, "
-              f"run exponent {s['run_exponent']:.2f}")
+        print(
+            f"\n{s['label']}: eval exponent {s['eval_exponent']:.2f}, "
+            f"run exponent {s['run_exponent']:.2f}"
+        )
         for x, e, r in zip(s["x"], s["eval_us_per_path"], s["run_s"], strict=True):
             print(f"  {x:>4}: {e:8.2f} µs/path   run {r * 1e3:8.1f} ms")
 

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from auvopt.algorithms.hybrid import Hybrid, line_starts
 from auvopt.benchmarks.best_known import best_known, update_best_known
 from auvopt.experiments.registry import ALGORITHMS
 from auvopt.experiments.runner import Budget, plan
@@ -73,6 +74,7 @@ def run(
     for name in scenarios:
         sc = load_scenario(name)
         problem = AUVPathProblem(sc)
+        polish(problem, line_starts(problem, 1)[0])  # build the cached NLP outside the timings
         raw: dict[str, list] = {}
         for algo in algorithms:
             runs = []
@@ -80,6 +82,14 @@ def run(
                 r = plan(sc, algo, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s)
                 runs.append((r.x, r.report, r.time_s))
             raw[algo] = runs
+        # the hybrid's deterministic line starts polished alone: what the swarm adds to it
+        starts = line_starts(problem, Hybrid().line_starts)
+        t0 = time.perf_counter()
+        pol = min(
+            (polish(problem, x) for x in starts), key=lambda r: (not r.report.feasible, r.report.F)
+        )
+        t_line = time.perf_counter() - t0
+        raw["line+polish (no swarm)"] = [(pol.x, pol.report, t_line)] * len(seeds)
         ps = [_pyswarms_run(problem, pop_size, n_evals, s) for s in seeds]
         if all(p is not None for p in ps):
             raw["pyswarms-gbest"] = [(x, problem.report(x), t) for x, t in ps]
@@ -87,7 +97,8 @@ def run(
         ref_time = np.mean([t for *_, t in raw[REFERENCE]]) if REFERENCE in raw else np.nan
         polished_all = {}
         for algo, runs in raw.items():
-            pol = [polish(problem, x) for x, _, _ in runs] if algo != "hybrid" else None
+            polished = algo == "hybrid" or algo.startswith("line+polish")
+            pol = None if polished else [polish(problem, x) for x, _, _ in runs]
             polished_all[algo] = pol
             rows.append(_row(algo, runs, pol, ref_time))
         known = best_known(name)

@@ -9,7 +9,8 @@ Peers measured in the same run, on the same closed loop (model, guidance, contro
   closed loop, segment switching by terminal events, right-hand side the generated CasADi
   Function called through its buffer interface.
 
-Usage: ``python -m auvopt.benchmarks.simulation [--quick]``; ``run(quick)`` returns the numbers as a dict.
+Usage: ``python -m auvopt.benchmarks.simulation [--quick]``; ``run(quick)`` returns the numbers
+as a dict.
 """
 
 from __future__ import annotations

@@ -56,8 +56,12 @@ def _quality_figure(result: dict):
         y = np.arange(len(rows))
         gap = [max(r["gap_mean_pct"], 1e-3) for r in rows]
         ax.barh(y - 0.2, gap, height=0.4, label="raw")
-        pol = [max(r["polished_gap_mean_pct"], 1e-3) if r["polished_mean_fitness"] is not None
-               else np.nan for r in rows]
+        pol = [
+            max(r["polished_gap_mean_pct"], 1e-3)
+            if r["polished_mean_fitness"] is not None
+            else np.nan
+            for r in rows
+        ]
         ax.barh(y + 0.2, pol, height=0.4, label="after polish")
         ax.set_yticks(y, [f"{r['algorithm']} ({r['feasible']}/{r['runs']})" for r in rows])
         ax.set_xscale("log")
@@ -118,8 +122,10 @@ def report_markdown(r: dict) -> str:
     for name, sc in q["scenarios"].items():
         rows = {row["algorithm"]: row for row in sc["rows"]}
         best = min(sc["rows"], key=lambda row: row["mean_fitness"])
-        parts = [f"best mean fitness: **{best['algorithm']}** ({best['mean_fitness']:.4f}, "
-                 f"{best['gap_mean_pct']:+.2f}% to best-known)"]
+        parts = [
+            f"best mean fitness: **{best['algorithm']}** ({best['mean_fitness']:.4f}, "
+            f"{best['gap_mean_pct']:+.2f}% to best-known)"
+        ]
         if "improved-spso" in rows:
             parts.append(
                 f"improved-spso whole run {rows['improved-spso']['time_vs_pymoo_pso']:.2f}× "
@@ -166,7 +172,8 @@ def report_markdown(r: dict) -> str:
         for x, e, t in zip(s["x"], s["eval_us_per_path"], s["run_s"], strict=True):
             lines.append(f"| {s['label']} | {x} | {e:.2f} | {t * 1e3:.1f} |")
         lines.append(
-            f"| **fitted exponent** | | **{s['eval_exponent']:.2f}** | **{s['run_exponent']:.2f}** |"
+            f"| **fitted exponent** | | **{s['eval_exponent']:.2f}** "
+            f"| **{s['run_exponent']:.2f}** |"
         )
     lines += [
         "",

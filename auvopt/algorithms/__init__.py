@@ -1,0 +1,18 @@
+"""Swarm optimisers of SPEC §5 as pymoo algorithms: classic PSO, SPSO2011 and ImprovedSPSO."""
+
+from auvopt.algorithms.hybrid import Hybrid
+from auvopt.algorithms.improved_spso import ImprovedSPSO, ImprovedSPSOParams
+from auvopt.algorithms.pso import PSO, PSOParams
+from auvopt.algorithms.spso2011 import C_SPSO, SPSO2011, W_SPSO, SPSO2011Params
+
+__all__ = [
+    "Hybrid",
+    "C_SPSO",
+    "PSO",
+    "SPSO2011",
+    "W_SPSO",
+    "ImprovedSPSO",
+    "ImprovedSPSOParams",
+    "PSOParams",
+    "SPSO2011Params",
+]

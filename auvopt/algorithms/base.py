@@ -1,0 +1,180 @@
+"""Common pymoo plumbing of the swarm optimisers (SPEC §5).
+
+:class:`SwarmAlgorithm` is a :class:`pymoo.core.algorithm.Algorithm` that keeps the personal
+bests in ``self.pop`` (so ``res.X``, ``res.F``, ``res.opt`` and pymoo's feasibility handling work),
+the particles' current positions and velocities in the normalised space ``[0, 1]^D``, and
+implements the infill/advance protocol once; subclasses provide the initial velocity, the move and
+an optional hook after each evaluation.  Every random number comes from ``self.random_state``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.individual import Individual
+from pymoo.core.population import Population
+
+from auvopt.algorithms.common import (
+    SwarmOutput,
+    best_index,
+    check_pymoo_kwargs,
+    deb_better,
+    from_unit,
+    progress,
+)
+
+__all__ = ["SwarmAlgorithm", "check_choice", "check_int", "check_real"]
+
+
+def check_real(name, value, low=None, high=None, low_open=False, high_open=False):
+    """Return ``value`` as a finite float in the given interval, else raise ``ValueError``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if low is not None and (value < low or (low_open and value == low)):
+        raise ValueError(f"{name} must be {'>' if low_open else '>='} {low}, got {value!r}")
+    if high is not None and (value > high or (high_open and value == high)):
+        raise ValueError(f"{name} must be {'<' if high_open else '<='} {high}, got {value!r}")
+    return value
+
+
+def check_int(name, value, low):
+    """Return ``value`` as an int ``>= low``, else raise ``ValueError``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < low:
+        raise ValueError(f"{name} must be >= {low}, got {value!r}")
+    return int(value)
+
+
+def check_choice(name, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise ``ValueError``."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return value
+
+
+class SwarmAlgorithm(Algorithm):
+    """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (SPEC §5).
+
+    Subclasses set ``self.params`` (a frozen, validated dataclass with at least ``pop_size``) before
+    calling this constructor and implement :meth:`_initial_velocity`, :meth:`_coefficients` and
+    :meth:`_move`; :meth:`_after_evaluation` is an optional hook.
+    """
+
+    has_mutation = False
+
+    def __init__(self, **kwargs):
+        check_pymoo_kwargs(type(self).__name__, kwargs)
+        if kwargs.get("output") is None:
+            kwargs["output"] = SwarmOutput(mutations=self.has_mutation)
+        super().__init__(**kwargs)
+        self.pop_size = self.params.pop_size
+        self.w = self.c1 = self.c2 = None
+        self.n_mutations = 0
+
+    @property
+    def parameters(self):
+        """The algorithm's parameters as a plain dict (for provenance records)."""
+        return dataclasses.asdict(self.params)
+
+    # -- pymoo protocol ------------------------------------------------------------------------
+
+    def _setup(self, problem, **kwargs):
+        if problem.n_obj != 1:
+            raise ValueError(
+                f"{type(self).__name__} is single-objective; "
+                f"the problem has {problem.n_obj} objectives"
+            )
+        xl, xu = problem.bounds()
+        if xl is None or xu is None:
+            raise ValueError(f"{type(self).__name__} needs a problem with finite bounds xl, xu")
+        xl, xu = (
+            np.broadcast_to(np.asarray(xl, float), (problem.n_var,)),
+            np.broadcast_to(np.asarray(xu, float), (problem.n_var,)),
+        )
+        if not (np.all(np.isfinite(xl)) and np.all(np.isfinite(xu)) and np.all(xl < xu)):
+            raise ValueError(
+                f"{type(self).__name__} needs finite bounds with xl < xu on every axis"
+            )
+        self.xl, self.xu = xl.copy(), xu.copy()
+        self._X = self._V = self._P = self._PF = self._PCV = None
+        self._pending = None
+        self._best = 0
+
+    def _initialize_infill(self):
+        M, D = self.pop_size, self.problem.n_var
+        X = self.random_state.random((M, D))
+        V = self._initial_velocity(X)
+        self.w, self.c1, self.c2 = self._coefficients(0.0)
+        self._pending = (X, V)
+        return self._new_infills(X)
+
+    def _initialize_advance(self, infills=None, **kwargs):
+        F, CV = self._fitness(infills)
+        self._X, self._V = self._pending
+        self._pending = None
+        self._P, self._PF, self._PCV = self._X.copy(), F, CV
+        self.pop = infills.copy()
+        self._best = best_index(F, CV)
+        self._after_initialization()
+
+    def _infill(self):
+        tau = progress(self, self.pop_size)
+        self.w, self.c1, self.c2 = self._coefficients(tau)
+        X, V = self._move(self.w, self.c1, self.c2)
+        self._pending = (X, V)
+        return self._new_infills(X)
+
+    def _advance(self, infills=None, **kwargs):
+        if infills is None:
+            raise ValueError(f"{type(self).__name__}.tell() needs the evaluated infills")
+        F, CV = self._fitness(infills)
+        self._X, self._V = self._pending
+        self._pending = None
+        improved = deb_better(F, CV, self._PF, self._PCV)
+        old_best = self._best
+        old_F, old_CV = self._PF[old_best], self._PCV[old_best]
+        if np.any(improved):
+            idx = np.flatnonzero(improved)
+            self._P[idx] = self._X[idx]
+            self._PF[idx], self._PCV[idx] = F[idx], CV[idx]
+            self.pop[idx] = infills[idx]
+            self._best = best_index(self._PF, self._PCV)
+        best_improved = bool(deb_better(self._PF[self._best], self._PCV[self._best], old_F, old_CV))
+        self._after_evaluation(F, CV, improved, best_improved)
+
+    def _set_optimum(self):
+        self.opt = self.pop[[self._best]]
+
+    # -- helpers and hooks ---------------------------------------------------------------------
+
+    @staticmethod
+    def _fitness(infills):
+        """Objective and total violation of the evaluated infills; NaN counts as +inf."""
+        F = np.array([ind.F[0] for ind in infills], dtype=float)
+        CV = np.array([ind.CV[0] for ind in infills], dtype=float)
+        return np.where(np.isnan(F), np.inf, F), np.where(np.isnan(CV), np.inf, CV)
+
+    def _new_infills(self, X):
+        """A population of the positions ``X`` (unit space) mapped to the problem's bounds."""
+        return Population.create(*[Individual(X=x) for x in from_unit(X, self.xl, self.xu)])
+
+    def _initial_velocity(self, X):
+        raise NotImplementedError
+
+    def _coefficients(self, tau):
+        raise NotImplementedError
+
+    def _move(self, w, c1, c2):
+        raise NotImplementedError
+
+    def _after_initialization(self):
+        pass
+
+    def _after_evaluation(self, F, CV, improved, best_improved):
+        pass

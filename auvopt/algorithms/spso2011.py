@@ -1,0 +1,99 @@
+"""Standard PSO 2011 (Clerc 2011; SPEC §5), and the update path it shares with ImprovedSPSO.
+
+Normalised space ``[0, 1]^D``; ``x ~ U(0, 1)``, ``v ~ U(-x, 1 - x)``; adaptive random topology
+(each particle informs itself and K random particles; links redrawn after an iteration without
+improvement of the best known value); a sample ``x'`` in the hypersphere around the centre of
+gravity ``G``; ``v <- w v + x' - x``, ``x <- x + v``; confinement to the bounds with the velocity
+multiplied by -0.5.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from auvopt.algorithms.base import SwarmAlgorithm, check_choice, check_int, check_real
+from auvopt.algorithms.common import (
+    best_informants,
+    centre_of_gravity,
+    confine,
+    hypersphere_sample,
+    random_topology,
+    velocity_from_sample,
+)
+
+__all__ = ["C_SPSO", "HYPERSPHERE_CHOICES", "SPSO2011", "SPSO2011Params", "SPSOCore", "W_SPSO"]
+
+W_SPSO = 1.0 / (2.0 * math.log(2.0))
+"""Clerc's constant inertia weight, 1 / (2 ln 2) ~ 0.721."""
+C_SPSO = 0.5 + math.log(2.0)
+"""Clerc's constant acceleration coefficient, 0.5 + ln 2 ~ 1.193."""
+HYPERSPHERE_CHOICES = ("clerc", "uniform")
+
+
+@dataclass(frozen=True)
+class SPSO2011Params:
+    """Validated parameters of :class:`SPSO2011` (SPEC §5 defaults)."""
+
+    pop_size: int = 40
+    K: int = 3
+    w: float = W_SPSO
+    c: float = C_SPSO
+    hypersphere: str = "clerc"
+
+    def __post_init__(self):
+        object.__setattr__(self, "pop_size", check_int("pop_size", self.pop_size, 1))
+        object.__setattr__(self, "K", check_int("K", self.K, 0))
+        object.__setattr__(self, "w", check_real("w", self.w))
+        object.__setattr__(self, "c", check_real("c", self.c, low=0.0))
+        check_choice("hypersphere", self.hypersphere, HYPERSPHERE_CHOICES)
+
+
+class SPSOCore(SwarmAlgorithm):
+    """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, SPEC §5).
+
+    ``self.params`` must provide ``pop_size``, ``K`` and ``hypersphere``.
+    """
+
+    def _initial_velocity(self, X):
+        return self.random_state.random(X.shape) - X
+
+    def _after_initialization(self):
+        self._links = random_topology(self.pop_size, self.params.K, self.random_state)
+
+    def _move(self, w, c1, c2):
+        L_idx = best_informants(self._links, self._PF, self._PCV)
+        is_self = L_idx == np.arange(self.pop_size)
+        G = centre_of_gravity(self._X, self._P, self._P[L_idx], is_self, c1, c2)
+        X_sample = hypersphere_sample(G, self._X, self.random_state, self.params.hypersphere)
+        X, V = velocity_from_sample(self._X, self._V, X_sample, w)
+        return confine(X, V, -0.5)
+
+    def _after_evaluation(self, F, CV, improved, best_improved):
+        if not best_improved:
+            self._links = random_topology(self.pop_size, self.params.K, self.random_state)
+
+
+class SPSO2011(SPSOCore):
+    """Clerc's Standard PSO 2011 as a pymoo algorithm (SPEC §5).
+
+    Parameters
+    ----------
+    pop_size : swarm size M (default 40).
+    K : number of random informants per particle (default 3).
+    w : inertia weight (default 1 / (2 ln 2) ~ 0.721).
+    c : acceleration coefficient (default 0.5 + ln 2 ~ 1.193).
+    hypersphere : ``"clerc"`` (radius ``R U``, Clerc's default) or ``"uniform"`` (``R U^(1/D)``,
+        uniform in the ball).
+    **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
+        ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
+    """
+
+    def __init__(self, pop_size=40, K=3, w=W_SPSO, c=C_SPSO, hypersphere="clerc", **kwargs):
+        self.params = SPSO2011Params(pop_size, K, w, c, hypersphere)
+        super().__init__(**kwargs)
+
+    def _coefficients(self, tau):
+        return self.params.w, self.params.c, self.params.c

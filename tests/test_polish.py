@@ -1,0 +1,170 @@
+"""Tests of the CasADi/IPOPT polish and the hybrid planner (issue 8)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from pymoo.optimize import minimize
+
+from auvopt import AUVPathProblem, Hybrid, ImprovedSPSO, PolishResult, polish
+from auvopt.algorithms.hybrid import line_starts
+from auvopt.planning.polish import nlp_constraints, polish_eval_cap
+
+SCENARIOS = ("space1", "narrow")
+
+
+@pytest.fixture(scope="module")
+def problems():
+    return {name: AUVPathProblem(name) for name in (*SCENARIOS, "forest")}
+
+
+@pytest.fixture(scope="module")
+def polished(problems):
+    """The polish of the first straight-line start on each scenario (feasible, near-optimal)."""
+    out = {}
+    for name, p in problems.items():
+        r = polish(p, line_starts(p, 1)[0])
+        assert r.improved and r.report.feasible
+        out[name] = r
+    return out
+
+
+def _inside_obstacle(problem, x, samples=4000):
+    """Dense sampling of the polyline: is any sample inside an inflated obstacle?"""
+    W = problem.decode(x)
+    t = np.linspace(0.0, 1.0, samples)[:, None, None]
+    P = (W[:-1][None] + t * (W[1:] - W[:-1])[None]).reshape(-1, 3)
+    (c, r), (lo, hi) = problem._spheres, problem._boxes
+    in_sphere = (np.linalg.norm(P[:, None] - c[None], axis=-1) < r).any()
+    in_box = ((P[:, None] > lo) & (P[:, None] < hi)).all(axis=-1).any()
+    return bool(in_sphere or in_box)
+
+
+def _check_not_worse(problem, x, res: PolishResult):
+    before = problem.report(x)
+    assert res.input_report == before
+    assert res.report == problem.report(res.x)
+    assert res.n_evals <= polish_eval_cap(3)
+    if res.improved:
+        assert res.report.feasible
+        assert res.report.F < before.F
+        assert np.all(res.x >= problem.xl) and np.all(res.x <= problem.xu)
+        assert not _inside_obstacle(problem, res.x)
+    else:
+        np.testing.assert_array_equal(res.x, x)
+        assert res.report == before
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    name=st.sampled_from(SCENARIOS),
+    seed=st.integers(0, 2**31 - 1),
+    kind=st.sampled_from(["uniform", "near-line", "near-optimum"]),
+    scale=st.floats(0.5, 40.0),
+)
+def test_polish_never_returns_worse_or_infeasible(problems, polished, name, seed, kind, scale):
+    p = problems[name]
+    rng = np.random.default_rng(seed)
+    if kind == "uniform":
+        x = rng.uniform(p.xl, p.xu)
+    else:
+        base = line_starts(p, 1)[0] if kind == "near-line" else polished[name].x
+        x = np.clip(base + rng.normal(0.0, scale, p.n_var), p.xl, p.xu)
+    _check_not_worse(p, x, polish(p, x))
+
+
+@pytest.mark.parametrize("name", ["space1", "narrow", "forest"])
+def test_nlp_constraints_agree_with_exact_collision_measure(problems, polished, name):
+    p, r = problems[name], polished[name]
+    g, lbg, ubg = nlp_constraints(p, r.x)
+    assert np.all(g >= lbg - 1e-9) and np.all(g <= ubg + 1e-9)
+    assert r.report.V_O == 0.0 and r.report.V == 0.0
+    assert r.report.clearance > 0.0
+    assert not _inside_obstacle(p, r.x)
+
+
+@pytest.fixture(scope="module")
+def clear_paths(problems):
+    """Polished paths kept 3 m and 0.05 rad inside the limits (so perturbations often stay so)."""
+    out = {}
+    for name, p in problems.items():
+        r = polish(p, line_starts(p, 1)[0], obstacle_slack=3.0, angle_slack=0.05)
+        assert r.improved and r.report.clearance >= 3.0 - 1e-6
+        out[name] = r.x
+    return out
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(name=st.sampled_from(["space1", "narrow", "forest"]), seed=st.integers(0, 2**31 - 1))
+def test_nlp_constraints_are_conservative(problems, clear_paths, name, seed):
+    """Wherever the NLP's constraints hold, the exact SPEC §4 evaluation finds no violation."""
+    p = problems[name]
+    rng = np.random.default_rng(seed)
+    x = np.clip(clear_paths[name] + rng.normal(0.0, rng.uniform(0.01, 3.0), p.n_var), p.xl, p.xu)
+    g, lbg, ubg = nlp_constraints(p, x)
+    if np.all(g >= lbg) and np.all(g <= ubg):
+        rep = p.report(x)
+        assert rep.V == 0.0
+        assert not _inside_obstacle(p, x)
+
+
+def test_polish_improves_a_wiggly_feasible_space1_path(problems):
+    """A short ImprovedSPSO run (seed 1) leaves a feasible, wiggly path; the polish shortens it."""
+    p = problems["space1"]
+    raw = minimize(p, ImprovedSPSO(pop_size=40), ("n_evals", 4000), seed=1)
+    before = p.report(raw.X)
+    assert before.feasible
+    res = polish(p, raw.X)
+    assert res.improved and res.report.feasible
+    assert res.report.F < before.F - 1e-3
+    assert not _inside_obstacle(p, res.x)
+
+
+def test_polish_is_deterministic(problems):
+    p = problems["narrow"]
+    x = line_starts(p, 2)[1]
+    a, b = polish(p, x), polish(p, x)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert a.report == b.report and a.nlp_iterations == b.nlp_iterations
+
+
+def test_polish_rejects_bad_input(problems):
+    p = problems["space1"]
+    with pytest.raises(ValueError):
+        polish(p, np.zeros(p.n_var + 1))
+    with pytest.raises(ValueError):
+        polish(p, np.full(p.n_var, np.nan))
+    with pytest.raises(ValueError):
+        polish(p, line_starts(p, 1)[0], rounds=0)
+    with pytest.raises(ValueError):
+        polish(p, line_starts(p, 1)[0], obstacle_slack=-1.0)
+    with pytest.raises(ValueError):
+        polish("space1", line_starts(p, 1)[0])
+
+
+def test_hybrid_budget_result_and_seed_reproduce(problems):
+    p = problems["space1"]
+    a = minimize(p, Hybrid(), ("n_evals", 2000), seed=3)
+    b = minimize(p, Hybrid(), ("n_evals", 2000), seed=3)
+    np.testing.assert_array_equal(a.X, b.X)
+    assert a.F[0] == b.F[0]
+    assert a.algorithm.evaluator.n_eval <= 2000
+    rep = p.report(a.X)
+    assert rep.feasible and rep.F == pytest.approx(a.F[0], abs=0.0)
+    assert a.F[0] <= a.algorithm.data["raw_F"]
+
+
+def test_hybrid_rejects_bad_parameters():
+    with pytest.raises(ValueError):
+        Hybrid(n_polish=0)
+    with pytest.raises(TypeError):
+        Hybrid(n_polsh=2)
+    with pytest.raises(ValueError):
+        Hybrid(algorithm=ImprovedSPSO(), pop_size=20)
+    assert Hybrid(pop_size=20).algorithm.pop_size == 20

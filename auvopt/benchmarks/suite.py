@@ -117,7 +117,8 @@ def report_markdown(r: dict) -> str:
         f"implementation ({ev['headline']['kernel_paths_s']:,.0f} vs "
         f"{ev['headline']['numpy_paths_s']:,.0f} paths/s).",
         f"- Closed-loop simulation: **{sim['real_time_factor']:,.0f}×** faster than real time, "
-        f"**{sim['speedup_vs_solve_ivp']:,.0f}×** `scipy.integrate.solve_ivp` on the same loop.",
+        f"**{sim['speedup_vs_solve_ivp']:.1f}×** as fast as `scipy.integrate.solve_ivp` (RK45) on "
+        "the same loop.",
     ]
     for name, sc in q["scenarios"].items():
         rows = {row["algorithm"]: row for row in sc["rows"]}
@@ -153,7 +154,11 @@ def report_markdown(r: dict) -> str:
         "",
         "### Path evaluation (`AUVPathProblem._evaluate`), compiled kernel vs numpy reference",
         "",
-        evaluate.format_table([ev["headline"], *ev["batch"]]),
+        evaluate.format_table(ev["batch"]),
+        "",
+        "Cost of one path against the number of obstacles and waypoints (batch 40):",
+        "",
+        evaluate.format_table([*ev["obstacles"], *ev["waypoints"]]),
         "",
         "### Closed-loop simulation",
         "",

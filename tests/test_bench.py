@@ -1,0 +1,45 @@
+"""`auvopt bench --quick`: the report's structure (not its timings, which vary by machine)."""
+
+import json
+import os
+import subprocess
+import sys
+
+from auvopt.benchmarks.best_known import BEST_KNOWN_FILE
+from auvopt.benchmarks.growth import fit_exponent
+
+
+def test_fit_exponent_hand_worked():
+    assert abs(fit_exponent([1, 2, 4, 8], [3, 12, 48, 192]) - 2.0) < 1e-12
+
+
+def test_bench_quick_report_structure(tmp_path):
+    before = BEST_KNOWN_FILE.read_bytes()
+    r = subprocess.run(
+        [sys.executable, "-m", "auvopt", "bench", "--quick", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=600, env={**os.environ, "MPLBACKEND": "Agg"},
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert BEST_KNOWN_FILE.read_bytes() == before  # quick runs never rewrite the data
+    report = (tmp_path / "report.md").read_text()
+    for heading in ("## Headline ratios", "## 1. Quality at equal budget", "## 2. Speed",
+                    "## 3. Cost growth", "### space1", "### space2"):  # fmt: skip
+        assert heading in report, heading
+    assert "quick mode" in report and "×" in report
+    for png in ("quality.png", "growth.png"):
+        data = (tmp_path / png).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert set(res) >= {"machine", "evaluate", "simulation", "quality", "growth"}
+    q = res["quality"]["scenarios"]
+    names = {row["algorithm"] for row in q["space1"]["rows"]}
+    assert {"hybrid", "improved-spso", "spso2011", "pso", "pymoo-pso", "ga", "de", "cmaes"} <= names
+    for row in q["space1"]["rows"]:
+        assert row["runs"] == 2 and 0 <= row["feasible"] <= 2
+        assert row["best_fitness"] <= row["median_fitness"]
+        assert row["best_fitness"] <= row["mean_fitness"]
+    assert res["evaluate"]["headline"]["speedup"] > 0
+    for key in ("obstacles", "waypoints", "swarm"):
+        s = res["growth"][key]
+        assert len(s["x"]) == len(s["eval_us_per_path"]) == len(s["run_s"]) >= 3
+    assert res["simulation"]["real_time_factor"] > 0

@@ -578,10 +578,12 @@ def test_multi_objective_problem_rejected():
 # the literature on 10-D versions of these functions at comparable budgets (Clerc, "Standard
 # Particle Swarm Optimisation", 2012; Zambrano-Bigiarini, Clerc and Rojas, "Standard PSO 2011 at
 # CEC-2013", where SPSO2011 solves Sphere to machine precision, leaves 10-D Rastrigin a few to ~20
-# units above 0 and 10-D Rosenbrock in the valley at O(1-10)), loosened so that every algorithm must
-# do far better than random search at this budget (Sphere ~ 5, Rastrigin ~ 80, Rosenbrock ~ 3e4,
-# Ackley ~ 17) without having to match the published means:
-THRESHOLDS = {"sphere": 1e-3, "rastrigin": 30.0, "rosenbrock": 30.0, "ackley": 3.0}
+# units above 0 and 10-D Rosenbrock in the valley at O(1-10)), loosened so that every algorithm
+# must do far better than the best of 20,000 uniform random samples (medians: Sphere 0.12 on
+# pymoo's [0, 1]^10, Rastrigin 66, Rosenbrock 170, Ackley 16.8) without matching the published
+# means.  ImprovedSPSO's threshold mutation (most of the swarm kicked every k_max + 1 iterations)
+# costs it precision on these unimodal or regular functions, hence the loose Sphere bound.
+THRESHOLDS = {"sphere": 1e-3, "rastrigin": 30.0, "rosenbrock": 20.0, "ackley": 3.0}
 
 
 @pytest.mark.parametrize("name", list(THRESHOLDS))

@@ -130,6 +130,9 @@ def test_compare_small(tmp_path):
     assert csv_lines[0].startswith("algorithm,runs,feasible_rate") and len(csv_lines) == 3
     runs = json.loads((tmp_path / "runs.json").read_text())
     assert [r["seed"] for r in runs["runs"]["de"]] == [1, 2]
+    assert "polished: mean F" in table
+    for raw, pol in zip(runs["runs"]["de"], runs["polished"]["de"], strict=True):
+        assert pol["F"] <= raw["fitness"]  # the polish never returns a worse path
     for name in ("convergence.png", "best_paths.png"):
         assert_png(tmp_path / name)
     assert table.splitlines()[0] in r.stdout

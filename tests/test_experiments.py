@@ -103,6 +103,9 @@ def test_compare_seeds_and_best():
                   pop_size=20, seed=5)  # fmt: skip
     assert res.seeds == [5, 6]
     assert [r.seed for r in res.runs["de"]] == [5, 6]
+    assert set(res.polished) == {"improved-spso", "de"}
+    for r, p in zip(res.runs["de"], res.polished["de"], strict=True):
+        assert p.report.F <= r.fitness and (p.report.feasible or not r.feasible)
     every = [r for rs in res.runs.values() for r in rs]
     best = res.best()
     assert all((not best.feasible, best.fitness) <= (not r.feasible, r.fitness) for r in every)

@@ -57,19 +57,27 @@ c2_min      space2 (64)     space1 (32)
 0.0         50/64, 26.94    31/32, 4.32
 ==========  ==============  ===============
 
-(SPSO2011 on the same seeds: 26/64, 82.76 and 32/32, 1.14.)  A social pull that starts near zero
-lets the particles search around their own bests first, instead of the whole swarm collapsing
-early into the basin of one tangled infeasible path; space2 is where that happens.  Screening
-before this (a random search over 85 settings of swarm size 10-80, K 1-5, the w / c1 / c2
-schedules, lambda 0.5-6, k_max 0-40, sigma 0.02-1, both triggers, 16-32 seeds each) found nothing
-that beat the SPEC defaults on fresh seeds apart from a lower c2_min; swarm sizes other than 40,
-other K, other sigma and k_max were within the noise or worse.
+(SPSO2011 on the same seeds: 26/64, 82.76 and 32/32, 1.14.)  Confirmed on fresh seeds (space2
+1065-1128, space1 1033-1064): c2_min = 0.8 gives 28/64, 80.36 and 32/32, 1.14; c2_min = 0.1
+gives 50/64, 30.61 and 32/32, 1.14.
+
+A social pull that starts near zero lets the particles search around their own bests first,
+instead of the whole swarm collapsing early into the basin of one tangled infeasible path; space2
+is where that happens.  The price is a later first feasible path (see the benchmark).
+
+Not adopted: second-order changes on top of c2_min = 0.1 (t_min 0.1, w_min 0.3, lambda2 3,
+k_max 5, sigma 0.1) scored 55-58 of 64 on the first seeds, but the two combinations re-run on the
+fresh seeds ({t_min 0.1, w_min 0.3}, and that with k_max 5) scored 48 and 49 of 64, no better.  An
+earlier screening of about 140 settings (swarm size 10-80, K 1-5, the w / c1 / c2 schedules,
+lambda 0.5-6, k_max 0-40, sigma 0.02-1, both triggers; 8-32 seeds each) found nothing else that
+beat the SPEC defaults on fresh seeds: other swarm sizes, K, sigma and k_max were within the noise
+or worse.
 """
 
 
 @dataclass(frozen=True)
 class ImprovedSPSOParams:
-    """Validated parameters of :class:`ImprovedSPSO` (SPEC §5 defaults).
+    """Validated parameters of :class:`ImprovedSPSO` (SPEC §5 defaults, except :data:`C2_MIN`).
 
     ``w``, ``c1``, ``c2``: ``None`` (the default) follows the schedule; a number fixes that
     coefficient for the whole run and overrides its schedule parameters.

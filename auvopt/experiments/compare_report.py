@@ -8,6 +8,7 @@ from auvopt.experiments.output import AtomicOutput
 from auvopt.experiments.plan_figures import convergence_figure, paths_figure
 from auvopt.experiments.runner import CompareResult
 from auvopt.experiments.tables import markdown_table, summary_rows, to_csv
+from auvopt.planning.problem import AUVPathProblem
 
 __all__ = ["write_comparison"]
 
@@ -19,7 +20,7 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
     from auvopt.sim import simulate
 
     sc = result.scenario
-    rows = summary_rows(result.runs)
+    rows = summary_rows(result.runs, polished=result.polished)
     budget = result.budget.termination
     title = (
         f"{sc.name}: {len(result.seeds)} runs per algorithm (seeds {result.seeds[0]}–"
@@ -27,6 +28,7 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
     )
     markdown = markdown_table(rows, title)
     best = result.best()
+    problem = AUVPathProblem(sc)
     runs_json = {
         "scenario": sc.name,
         "scenario_toml": sc.to_toml(),
@@ -39,6 +41,10 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
                 {k: v for k, v in r.to_dict().items() if k not in ("scenario_toml",)} for r in rs
             ]
             for name, rs in result.runs.items()
+        },
+        "polished": {
+            name: [{**p.report.to_dict(), "waypoints": problem.decode(p.x)} for p in ps]
+            for name, ps in result.polished.items()
         },
         "best": {"algorithm": best.algorithm, "seed": best.seed, "fitness": best.fitness},
     }

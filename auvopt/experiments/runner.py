@@ -25,6 +25,7 @@ import auvopt
 from auvopt.experiments.output import json_safe
 from auvopt.experiments.registry import DEFAULT_ALGORITHM, PAPER_ALGORITHMS, make_algorithm
 from auvopt.planning import kernel
+from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
 from auvopt.planning.scenario import Scenario, load_scenario
 
@@ -193,6 +194,8 @@ class CompareResult:
     seeds: list[int]
     budget: Budget
     pop_size: int
+    polished: dict[str, list[PolishResult]] = field(default_factory=dict)
+    """The polish of every run's result, by algorithm (not for ``hybrid``)."""
 
     def best(self) -> PlanResult:
         """The overall best run (lowest fitness; feasible first)."""
@@ -208,9 +211,14 @@ def compare(
     budget: Budget | None = None,
     pop_size: int = 40,
     seed: int = 1,
+    polish_results: bool = True,
     on_generation: Callable[[int], None] | None = None,
 ) -> CompareResult:
-    """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r."""
+    """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r.
+
+    ``polish_results``: also polish every run's result (:func:`auvopt.polish`), so that the raw and
+    polished results stand side by side (the gain of the polish and of the swarm, issue 8).
+    """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
@@ -233,4 +241,12 @@ def compare(
         ]
         for name in algorithms
     }
-    return CompareResult(scenario, results, seeds, budget, pop_size)
+    polished = {}
+    if polish_results:
+        problem = AUVPathProblem(scenario)
+        polished = {
+            name: [polish(problem, r.x) for r in rs]
+            for name, rs in results.items()
+            if name != "hybrid"  # its result is polished already
+        }
+    return CompareResult(scenario, results, seeds, budget, pop_size, polished)

@@ -29,11 +29,17 @@ COLUMNS = (
     "mean_time_s",
     "p_vs_improved_spso",
     "significant",
+    "polished_feasible_rate",
+    "polished_mean_fitness",
+    "polished_best_fitness",
 )
 
 
-def summary_rows(runs: Mapping[str, Sequence], reference: str = REFERENCE) -> list[dict]:
-    """One row per algorithm from its runs (objects with fitness, length, feasible, time_s).
+def summary_rows(
+    runs: Mapping[str, Sequence], reference: str = REFERENCE, polished: Mapping | None = None
+) -> list[dict]:
+    """One row per algorithm from its runs (objects with fitness, length, feasible, time_s);
+    ``polished[name]``, if given, the polish of each run (objects with a ``report``).
 
     Lengths are over feasible runs only (an infeasible path's length means nothing); ``nan``
     when none was feasible.  The p-value compares final fitness with ``reference``'s runs.
@@ -62,9 +68,21 @@ def summary_rows(runs: Mapping[str, Sequence], reference: str = REFERENCE) -> li
                 "mean_time_s": float(np.mean([r.time_s for r in rs])),
                 "p_vs_improved_spso": p,
                 "significant": (p < ALPHA) if not math.isnan(p) else None,
+                **_polished_stats((polished or {}).get(name)),
             }
         )
     return rows
+
+
+def _polished_stats(results) -> dict:
+    if not results:
+        return dict.fromkeys(COLUMNS[-3:])
+    F = np.array([r.report.F for r in results])
+    return {
+        "polished_feasible_rate": float(np.mean([r.report.feasible for r in results])),
+        "polished_mean_fitness": float(F.mean()),
+        "polished_best_fitness": float(F.min()),
+    }
 
 
 def _fmt(v, digits=4):
@@ -90,6 +108,9 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
         "mean time (s)",
         f"p vs {REFERENCE}",
         "significant (p<0.05)",
+        "polished: feasible",
+        "polished: mean F",
+        "polished: best F",
     ]
     lines = [f"**{title}**", ""] if title else []
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -105,6 +126,11 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
             _fmt(r["mean_time_s"], 3),
             _fmt(r["p_vs_improved_spso"], 3),
             _fmt(r["significant"]),
+            "—"
+            if r["polished_feasible_rate"] is None
+            else f"{round(r['polished_feasible_rate'] * r['runs'])}/{r['runs']}",
+            _fmt(r["polished_mean_fitness"]),
+            _fmt(r["polished_best_fitness"]),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

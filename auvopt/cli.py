@@ -266,7 +266,7 @@ def _add_budget(p, default_evals=10_000):
 
 def build_parser() -> argparse.ArgumentParser:
     from auvopt import __version__
-    from auvopt.experiments.registry import ALGORITHMS, DEFAULT_ALGORITHM, PAPER_ALGORITHMS
+    from auvopt.experiments.registry import ALGORITHMS, COMPARE_ALGORITHMS, DEFAULT_ALGORITHM
 
     ap = _Parser(prog="auvopt", description="3D AUV path planning (pymoo) + CasADi tracking")
     ap.add_argument("--version", action="version", version=f"auvopt {__version__}")
@@ -297,8 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=_positive_int, default=8, help="runs per algorithm (8)")
     p.add_argument(
         "--algorithms",
-        default=",".join(PAPER_ALGORITHMS),
-        help=f"comma-separated (default {','.join(PAPER_ALGORITHMS)})",
+        default=",".join(COMPARE_ALGORITHMS),
+        help=f"comma-separated (default {','.join(COMPARE_ALGORITHMS)})",
     )
     _add_budget(p)
     p.add_argument("--seed", type=_seed, default=1, help="run r uses seed SEED + r (1)")

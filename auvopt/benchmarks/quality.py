@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from auvopt.algorithms.hybrid import Hybrid, line_starts
+from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
 from auvopt.benchmarks.best_known import best_known, update_best_known
 from auvopt.experiments.registry import ALGORITHMS
 from auvopt.experiments.runner import Budget, plan
@@ -26,6 +27,10 @@ from auvopt.planning.scenario import load_scenario, shipped_scenarios
 __all__ = ["run"]
 
 REFERENCE = "pymoo-pso"
+
+VARIANTS = {"improved-spso (SPEC defaults)": ("improved-spso", SPEC_DEFAULTS)}
+"""Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as SPEC §5 had it before the
+issue-3 re-tuning of ``c2_min`` (see :data:`auvopt.algorithms.improved_spso.C2_MIN`)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):
@@ -67,7 +72,7 @@ def run(
     ``update``: record a run that beats the best-known path of its scenario.
     """
     scenarios = scenarios or (("space1", "space2") if quick else shipped_scenarios())
-    algorithms = list(algorithms or ALGORITHMS)
+    algorithms = list(algorithms or [*ALGORITHMS, *VARIANTS])
     seeds = list(seeds or (range(1, 3) if quick else range(1, 9)))
     n_evals = n_evals or (2_000 if quick else 10_000)
     out = {"seeds": seeds, "n_evals": n_evals, "pop_size": pop_size, "scenarios": {}}
@@ -76,12 +81,22 @@ def run(
         problem = AUVPathProblem(sc)
         polish(problem, line_starts(problem, 1)[0])  # build the cached NLP outside the timings
         raw: dict[str, list] = {}
-        for algo in algorithms:
-            runs = []
+        curves = {}
+        for label in algorithms:
+            algo, params = VARIANTS.get(label, (label, {}))
+            runs, curve = [], []
             for s in seeds:
-                r = plan(sc, algo, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s)
+                r = plan(
+                    sc,
+                    algo,
+                    budget=Budget(n_evals=n_evals),
+                    pop_size=pop_size,
+                    seed=s,
+                    params=params,
+                )
                 runs.append((r.x, r.report, r.time_s))
-            raw[algo] = runs
+                curve.append((r.history_evals, r.history))
+            raw[label], curves[label] = runs, curve
         # the hybrid's deterministic line starts polished alone: what the swarm adds to it
         starts = line_starts(problem, Hybrid().line_starts)
         t0 = time.perf_counter()
@@ -100,7 +115,7 @@ def run(
             polished = algo == "hybrid" or algo.startswith("line+polish")
             pol = None if polished else [polish(problem, x) for x, _, _ in runs]
             polished_all[algo] = pol
-            rows.append(_row(algo, runs, pol, ref_time))
+            rows.append(_row(algo, runs, pol, ref_time, curves.get(algo), problem.weights[2]))
         known = best_known(name)
         candidates = [
             (rep.F, x, f"{a} seed {s}")
@@ -128,7 +143,19 @@ def run(
     return out
 
 
-def _row(algo, runs, polished, ref_time):
+def _convergence(curves, n_evals, w3):
+    """Mean best-so-far fitness at half the budget, and the mean evaluations to the first
+    feasible path over the runs that found one (penalty form: feasible iff F < w3)."""
+    half, first = [], []
+    for evals, best in curves:
+        half.append(best[min(np.searchsorted(evals, n_evals / 2), len(best) - 1)])
+        hit = np.flatnonzero(best < w3)
+        if len(hit):
+            first.append(evals[hit[0]])
+    return float(np.mean(half)), (float(np.mean(first)) if first else np.nan)
+
+
+def _row(algo, runs, polished, ref_time, curves=None, w3=100.0):
     fit = [rep.F for _, rep, _ in runs]
     mean, median, best = _stats(fit)
     feas_len = [rep.length for _, rep, _ in runs if rep.feasible]
@@ -143,10 +170,15 @@ def _row(algo, runs, polished, ref_time):
         "mean_length_m": float(np.mean(feas_len)) if feas_len else np.nan,
         "mean_time_s": t,
         "time_vs_pymoo_pso": t / ref_time,
+        "f_at_half_budget": np.nan,
+        "evals_to_feasible": np.nan,
         "polished_feasible": None,
         "polished_mean_fitness": None,
         "polished_best_fitness": None,
     }
+    if curves:
+        n_evals = max(e[-1] for e, _ in curves)
+        row["f_at_half_budget"], row["evals_to_feasible"] = _convergence(curves, n_evals, w3)
     if polished:
         pf = [p.report.F for p in polished]
         row["polished_feasible"] = sum(p.report.feasible for p in polished)
@@ -161,8 +193,9 @@ def format_table(result: dict, name: str) -> str:
     sc = result["scenarios"][name]
     head = (
         "| algorithm | feasible | mean F | median F | best F | mean L (m) | mean time (s) "
-        "| time / pymoo-pso | gap to best-known | polished: feasible | polished mean F "
-        "| polished gap |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"
+        "| time / pymoo-pso | gap to best-known | F at half budget | evals to 1st feasible "
+        "| polished: feasible | polished mean F | polished gap |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"
     )
     lines = [head]
     for r in sc["rows"]:
@@ -171,7 +204,8 @@ def format_table(result: dict, name: str) -> str:
             f"| {r['algorithm']} | {r['feasible']}/{r['runs']} | {r['mean_fitness']:.4g} "
             f"| {r['median_fitness']:.4g} | {r['best_fitness']:.4g} | {r['mean_length_m']:.1f} "
             f"| {r['mean_time_s']:.3f} | {r['time_vs_pymoo_pso']:.2f} "
-            f"| {r['gap_mean_pct']:+.2f}% "
+            f"| {r['gap_mean_pct']:+.2f}% | {r['f_at_half_budget']:.4g} "
+            f"| {r['evals_to_feasible']:.0f} "
             + (
                 f"| {r['polished_feasible']}/{r['runs']} | {r['polished_mean_fitness']:.4g} "
                 f"| {r['polished_gap_mean_pct']:+.2f}% |"

@@ -20,6 +20,7 @@ from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
 
 __all__ = [
     "ALGORITHMS",
+    "COMPARE_ALGORITHMS",
     "DEFAULT_ALGORITHM",
     "PAPER_ALGORITHMS",
     "UnknownAlgorithmError",
@@ -42,7 +43,10 @@ DEFAULT_ALGORITHM = "hybrid"
 """The best planner the project has (issue 8): ImprovedSPSO, then a CasADi/IPOPT polish."""
 
 PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de", "cmaes")
-"""What ``auvopt compare`` runs by default: the paper's three swarms and pymoo's baselines."""
+"""The paper's three swarms and pymoo's baselines."""
+
+COMPARE_ALGORITHMS = ("hybrid", *PAPER_ALGORITHMS)
+"""What ``auvopt compare`` runs by default: the paper's set and auvopt's default planner."""
 
 _PYMOO_KEYS = {"pop_size"}
 

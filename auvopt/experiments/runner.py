@@ -23,7 +23,7 @@ from pymoo.optimize import minimize
 
 import auvopt
 from auvopt.experiments.output import json_safe
-from auvopt.experiments.registry import DEFAULT_ALGORITHM, PAPER_ALGORITHMS, make_algorithm
+from auvopt.experiments.registry import COMPARE_ALGORITHMS, DEFAULT_ALGORITHM, make_algorithm
 from auvopt.planning import kernel
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
@@ -205,7 +205,7 @@ class CompareResult:
 
 def compare(
     scenario: Scenario | str,
-    algorithms: Sequence[str] = PAPER_ALGORITHMS,
+    algorithms: Sequence[str] = COMPARE_ALGORITHMS,
     *,
     runs: int = 8,
     budget: Budget | None = None,

@@ -198,7 +198,7 @@ def test_interrupted_run_leaves_no_partial_output(tmp_path):
 
 
 @pytest.mark.parametrize("name", shipped_scenarios())
-def test_default_planner_path_passes_independent_check(tmp_path, name):
+def test_default_planner_path_passes_independent_check_and_tracking(tmp_path, name):
     r = auvopt("plan", name, "--out", tmp_path)
     data = json.loads((tmp_path / "plan.json").read_text())
     assert data["algorithm"] == "hybrid"
@@ -210,3 +210,7 @@ def test_default_planner_path_passes_independent_check(tmp_path, name):
     assert inside
     assert turn <= mission.get("max_turn_deg", 60) + 1e-6
     assert pitch <= mission.get("max_pitch_deg", 30) + 1e-6
+    # and the vehicle flies it: goal reached, no obstacle touched, inside the space (SPEC §9)
+    t = auvopt("track", tmp_path / "plan.json")
+    assert t.returncode == 0, t.stdout + t.stderr
+    assert json.loads((tmp_path / "track.json").read_text())["verified"]

@@ -168,3 +168,19 @@ def test_hybrid_rejects_bad_parameters():
     with pytest.raises(ValueError):
         Hybrid(algorithm=ImprovedSPSO(), pop_size=20)
     assert Hybrid(pop_size=20).algorithm.pop_size == 20
+
+
+def test_polish_keeps_waypoints_off_the_faces_of_the_space(problems):
+    """A path that runs along the seabed (z = 100 m) comes back at least the safety margin
+    (5 m) inside the space, so the tracked vehicle cannot breach it (SPEC §9)."""
+    p = problems["space1"]
+    x = line_starts(p, 1)[0].reshape(-1, 3)
+    x[:, 2] = 100.0  # on the seabed, under every obstacle but the boxes
+    res = polish(p, x.reshape(-1))
+    assert res.improved and res.report.feasible
+    margin = p.scenario.safety_margin
+    assert np.all(res.x >= p.xl + margin - 1e-6) and np.all(res.x <= p.xu - margin + 1e-6)
+    free = polish(p, x.reshape(-1), boundary_margin=0.0)
+    assert free.report.F <= res.report.F + 1e-9  # the margin costs fitness, never gains it
+    with pytest.raises(ValueError, match="boundary_margin"):
+        polish(p, x.reshape(-1), boundary_margin=-1.0)

@@ -13,7 +13,6 @@ import dataclasses
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
-from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 
 from auvopt.algorithms.common import (
@@ -156,13 +155,13 @@ class SwarmAlgorithm(Algorithm):
     @staticmethod
     def _fitness(infills):
         """Objective and total violation of the evaluated infills; NaN counts as +inf."""
-        F = np.array([ind.F[0] for ind in infills], dtype=float)
-        CV = np.array([ind.CV[0] for ind in infills], dtype=float)
+        F = np.asarray(infills.get("F"), dtype=float)[:, 0]
+        CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
         return np.where(np.isnan(F), np.inf, F), np.where(np.isnan(CV), np.inf, CV)
 
     def _new_infills(self, X):
         """A population of the positions ``X`` (unit space) mapped to the problem's bounds."""
-        return Population.create(*[Individual(X=x) for x in from_unit(X, self.xl, self.xu)])
+        return Population.new(X=from_unit(X, self.xl, self.xu))
 
     def _initial_velocity(self, X):
         raise NotImplementedError

@@ -100,6 +100,8 @@ def growth_figure(result: dict):
             "s-",
             label=f"whole run, ms, {result['n_gen']} generations (slope {s['run_exponent']:.2f})",
         )
+        ax.set_xticks(s["x"], [str(x) for x in s["x"]], minor=False)
+        ax.set_xticks([], minor=True)
         ax.set_xlabel(xlabels[key])
         ax.set_ylabel("time (µs per path / ms per run)")
         ax.set_title(f"cost vs {s['label']}")

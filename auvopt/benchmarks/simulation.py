@@ -23,20 +23,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import auvopt
+from auvopt.benchmarks.best_known import best_known
 from auvopt.sim.integrator import N_Z, closed_loop
 from auvopt.sim.simulate import initial_state
-
-SPACE1_PATH = np.array(
-    [
-        [20.0, 20.0, 50.0],
-        [148.3, 90.7, 33.9],
-        [253.5, 164.2, 26.0],
-        [315.0, 219.5, 24.5],
-        [416.0, 335.0, 22.8],
-        [473.9, 465.7, 47.4],
-        [480.0, 480.0, 50.0],
-    ]
-)
 
 
 def _best_of(fn, repeats: int) -> tuple[float, object]:
@@ -119,22 +108,24 @@ def run(quick: bool = False) -> dict:
     scenario = auvopt.load_scenario("space1")
     settings = auvopt.TrackingSettings()
     repeats = 3 if quick else 10
-    auvopt.simulate(SPACE1_PATH, scenario)  # build / load the compiled integrator
-    auvopt.simulate(SPACE1_PATH, scenario, backend="vm")
+    # the best path known for space1 (auvopt/benchmarks/best_known.json), ~450 s of vehicle time
+    path = np.array(best_known("space1")["waypoints"])
+    auvopt.simulate(path, scenario)  # build / load the compiled integrator
+    auvopt.simulate(path, scenario, backend="vm")
 
-    t_full, report = _best_of(lambda: auvopt.simulate(SPACE1_PATH, scenario), repeats)
-    integ = min(auvopt.simulate(SPACE1_PATH, scenario).wall_time_s for _ in range(repeats))
-    t_vm, _ = _best_of(lambda: auvopt.simulate(SPACE1_PATH, scenario, backend="vm"), repeats)
+    t_full, report = _best_of(lambda: auvopt.simulate(path, scenario), repeats)
+    integ = min(auvopt.simulate(path, scenario).wall_time_s for _ in range(repeats))
+    t_vm, _ = _best_of(lambda: auvopt.simulate(path, scenario, backend="vm"), repeats)
     sim_time = float(report.t[-1])
 
-    loop = closed_loop(settings.vehicle, SPACE1_PATH.shape[0], settings.chunk, "vm")
-    p = loop.parameter_vector(settings, SPACE1_PATH)
+    loop = closed_loop(settings.vehicle, path.shape[0], settings.chunk, "vm")
+    p = loop.parameter_vector(settings, path)
     z0 = np.zeros(N_Z)
-    z0[:10] = initial_state(SPACE1_PATH)
+    z0[:10] = initial_state(path)
     t_step, traj = _best_of(lambda: _step_loop(loop, p, z0, report.n_samples + 10), 1)
 
     t_ivp, (t_end, x_end, n_rhs) = _best_of(
-        lambda: _solve_ivp_closed_loop(SPACE1_PATH, settings, loop, p, report.t_max), 1
+        lambda: _solve_ivp_closed_loop(path, settings, loop, p, report.t_max), 1
     )
     result = {
         "n_steps": report.n_samples - 1,

@@ -48,9 +48,12 @@ def _quality_figure(result: dict):
     from matplotlib.figure import Figure
 
     names = list(result["scenarios"])
-    fig = Figure(figsize=(5.5 * len(names), 4.8), layout="constrained")
-    axes = fig.subplots(1, len(names), squeeze=False)
-    for ax, name in zip(axes[0], names, strict=True):
+    n_rows = (len(names) + 1) // 2
+    fig = Figure(figsize=(13, 4.6 * n_rows), layout="constrained")
+    axes = fig.subplots(n_rows, 2, squeeze=False).ravel()
+    for ax in axes[len(names) :]:
+        ax.set_visible(False)
+    for ax, name in zip(axes, names, strict=False):
         sc = result["scenarios"][name]
         rows = sc["rows"]
         y = np.arange(len(rows))

@@ -53,27 +53,38 @@ def convergence_figure(
     curves: Mapping[str, Sequence[tuple[np.ndarray, np.ndarray]]],
     title: str | None = None,
 ):
-    """Best-so-far fitness against evaluations: per algorithm the mean over runs (line) and the
-    range between the 25th and 75th percentile (band), on a log fitness axis.
+    """Best-so-far fitness against evaluations (the paper's Figure 4): per algorithm the median
+    over runs (line) and the 25th–75th percentile band.  Left: the whole range on a log axis
+    (infeasible paths score above w3 = 100); right: the feasible range, where the lengths differ.
 
     ``curves`` maps a label to a list of ``(history_evals, history)`` pairs, one per run; runs are
-    interpolated onto a common evaluation grid (step-wise: the best so far holds until improved).
+    put on a common evaluation grid step-wise (the best so far holds until improved).
     """
-    fig = Figure(figsize=(8, 5), layout="constrained")
-    ax = fig.add_subplot()
+    fig = Figure(figsize=(13, 5), layout="constrained")
+    ax_all, ax_zoom = fig.subplots(1, 2)
+    finals = []
     for label, runs in curves.items():
         grid = np.unique(np.concatenate([np.asarray(e) for e, _ in runs]))
         values = np.array([_step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])
-        mean = np.nanmean(values, axis=0)
-        q25, q75 = np.nanpercentile(values, [25, 75], axis=0)
-        (line,) = ax.plot(grid, mean, lw=1.6, label=f"{label} (mean of {len(runs)})")
-        ax.fill_between(grid, q25, q75, color=line.get_color(), alpha=0.18, lw=0)
-    ax.set_yscale("log")
-    ax.set_xlabel("function evaluations")
-    ax.set_ylabel("best-so-far fitness F (penalty form, log scale)")
-    ax.set_title(title or f"Convergence on {scenario_name} (band: 25–75th percentile)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+        q25, median, q75 = np.nanpercentile(values, [25, 50, 75], axis=0)
+        finals.append(np.nanmin(values[:, -1]))
+        n = f"{label} (median of {len(runs)})" if len(runs) > 1 else label
+        for ax in (ax_all, ax_zoom):
+            (line,) = ax.plot(grid, median, lw=1.6, label=n)
+            if len(runs) > 1:
+                ax.fill_between(grid, q25, q75, color=line.get_color(), alpha=0.1, lw=0)
+    ax_all.set_yscale("log")
+    ax_all.set_ylabel("best-so-far fitness F (penalty form, log scale)")
+    ax_all.set_title("whole range (F > 100: no feasible path yet)")
+    low = min(finals)
+    ax_zoom.set_ylim(low - 0.02 * abs(low), low + 0.5)
+    ax_zoom.set_ylabel("best-so-far fitness F (feasible range)")
+    ax_zoom.set_title("feasible range")
+    for ax in (ax_all, ax_zoom):
+        ax.set_xlabel("function evaluations")
+        ax.grid(True, which="both", alpha=0.3)
+    ax_zoom.legend(fontsize=8, loc="upper right")
+    fig.suptitle(title or f"Convergence on {scenario_name} (band: 25th–75th percentile)")
     return fig
 
 

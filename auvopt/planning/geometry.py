@@ -18,7 +18,9 @@ __all__ = [
     "FEASIBILITY_TOL",
     "PathTerms",
     "box_inside_length",
+    "path_clearance",
     "path_terms",
+    "segment_box_closest",
     "segment_angles",
     "sphere_inside_length",
     "wrap_angle",
@@ -130,8 +132,7 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
 
     0 when a path touches or enters an obstacle; ``inf`` without obstacles.  Sphere: exact
     point-segment distance minus the radius.  Box: the distance to a convex set along a segment
-    is convex in the segment parameter, so a vectorised golden-section search finds its minimum
-    (``iterations`` = 60 shrinks the bracket by 0.618^60 ~ 3e-13).
+    is convex in the segment parameter: :func:`segment_box_closest`.
     """
     W = np.asarray(W, dtype=float)
     A, B = W[:, :-1], W[:, 1:]
@@ -144,24 +145,32 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
         dist = np.linalg.norm(M - t[..., None] * D, axis=-1) - sphere_r
         best = np.minimum(best, np.maximum(dist, 0.0).min(axis=(-1, -2)))
     if len(box_lo):
-        A4, D4 = A[..., None, :], (B - A)[..., None, :]
-
-        def box_dist(t):
-            P = A4 + t[..., None] * D4
-            gap = np.maximum(np.maximum(box_lo - P, P - box_hi), 0.0)
-            return np.linalg.norm(gap, axis=-1)
-
-        shape = A.shape[:-1] + (len(box_lo),)
-        lo, hi = np.zeros(shape), np.ones(shape)
-        g = (np.sqrt(5.0) - 1.0) / 2.0
-        for _ in range(iterations):
-            m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
-            left = box_dist(m1) <= box_dist(m2)
-            hi = np.where(left, m2, hi)
-            lo = np.where(left, lo, m1)
-        d = np.minimum(
-            np.minimum(box_dist(lo), box_dist(hi)),
-            np.minimum(box_dist(np.zeros(shape)), box_dist(np.ones(shape))),
-        )
-        best = np.minimum(best, d.min(axis=(-1, -2)))
+        q, p = segment_box_closest(A, B, box_lo, box_hi, iterations)
+        best = np.minimum(best, np.linalg.norm(q - p, axis=-1).min(axis=(-1, -2)))
     return best
+
+
+def segment_box_closest(A, B, lower, upper, iterations: int = 60):
+    """The point ``q`` of each segment ``A -> B`` closest to each box and the box point ``p``
+    nearest to it; ``A``, ``B`` ``(..., 3)``, boxes ``(m, 3)``; returns two ``(..., m, 3)``.
+
+    The distance to a convex set along a segment is convex in the segment parameter t, so a
+    vectorised golden-section search on [0, 1] finds its minimum (``iterations`` = 60 shrinks the
+    bracket by 0.618^60 ~ 3e-13).
+    """
+    A4, D4 = A[..., None, :], (B - A)[..., None, :]
+
+    def dist(t):
+        P = A4 + t[..., None] * D4
+        return np.linalg.norm(P - np.clip(P, lower, upper), axis=-1)
+
+    shape = A.shape[:-1] + (len(lower),)
+    a, b = np.zeros(shape), np.ones(shape)
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(iterations):
+        m1, m2 = b - g * (b - a), a + g * (b - a)
+        left = dist(m1) <= dist(m2)
+        b = np.where(left, m2, b)
+        a = np.where(left, a, m1)
+    q = A4 + (0.5 * (a + b))[..., None] * D4
+    return q, np.clip(q, lower, upper)

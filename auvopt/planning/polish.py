@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from auvopt.planning.geometry import FEASIBILITY_TOL, box_inside_length
+from auvopt.planning.geometry import FEASIBILITY_TOL, box_inside_length, segment_box_closest
 from auvopt.planning.problem import AUVPathProblem, PathReport
 
 __all__ = ["PolishResult", "nlp_constraints", "polish", "polish_eval_cap"]
@@ -237,28 +237,6 @@ def _nlp_for(
 # ---------------------------------------------------------------------------------------------
 
 
-def _closest_points(A, B, lo, hi, iterations=60):
-    """Point of each segment closest to each box and that box point, by golden section.
-
-    ``A``, ``B`` ``(s, 3)``; ``lo``, ``hi`` ``(m, 3)``.  Returns ``q``, ``p``, each ``(s, m, 3)``.
-    """
-    A4, D4 = A[:, None, :], (B - A)[:, None, :]
-
-    def dist(t):
-        P = A4 + t[..., None] * D4
-        return np.linalg.norm(P - np.clip(P, lo, hi), axis=-1)
-
-    a, b = np.zeros((len(A), len(lo))), np.ones((len(A), len(lo)))
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(iterations):
-        m1, m2 = b - g * (b - a), a + g * (b - a)
-        left = dist(m1) <= dist(m2)
-        b = np.where(left, m2, b)
-        a = np.where(left, a, m1)
-    q = A4 + (0.5 * (a + b))[..., None] * D4
-    return q, np.clip(q, lo, hi)
-
-
 def _box_planes(problem: AUVPathProblem, W: np.ndarray, slack: float) -> np.ndarray:
     """Plane parameters ``[n, b]`` for every (segment, box) pair of the path ``W`` ``(n + 2, 3)``.
 
@@ -305,7 +283,7 @@ def _box_planes(problem: AUVPathProblem, W: np.ndarray, slack: float) -> np.ndar
     offsets6 = np.broadcast_to(np.concatenate([-lo, hi], axis=-1), margin.shape)
     offset = np.take_along_axis(offsets6, face[..., None], -1)[..., 0]
 
-    q, p = _closest_points(A, B, lo, hi)
+    q, p = segment_box_closest(A, B, lo, hi)
     gap = q - p
     gap_norm = np.linalg.norm(gap, axis=-1)
     use_cp = ~inside & ~has_face & (gap_norm > 1e-9)
@@ -438,6 +416,7 @@ def polish(
     eps_angle: float = 1e-2,
     sphere_slots: int = 8,
     tol: float = 1e-6,
+    boundary_margin: float | None = None,
 ) -> PolishResult:
     """Refine the path ``x`` locally with IPOPT and keep the result only if it is exactly better.
 
@@ -463,6 +442,12 @@ def polish(
     tol
         IPOPT's convergence tolerance (``acceptable_tol`` is 100 times it); a loose one makes a
         cheap first pass, a tight one a refinement.
+    boundary_margin
+        Distance (m) the NLP keeps every waypoint inside the faces of the space — the surface
+        and the seabed among them — default the scenario's safety margin (at most a quarter of
+        the space's extent on each axis).  The exact check does not ask for it; it keeps the
+        tracked vehicle, which overshoots a turn by up to about a metre, inside the space, so
+        that a polished path also passes the closed-loop verification (SPEC §9).
 
     Returns
     -------
@@ -489,8 +474,13 @@ def polish(
             raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
     if not isinstance(sphere_slots, int) or sphere_slots < 1:
         raise ValueError(f"sphere_slots = {sphere_slots!r}: must be an integer >= 1")
+    if boundary_margin is None:
+        boundary_margin = problem.scenario.safety_margin
+    if not (isinstance(boundary_margin, (int, float)) and 0 <= boundary_margin < math.inf):
+        raise ValueError(f"boundary_margin = {boundary_margin!r}: must be a finite number >= 0")
     nlp = _nlp_for(problem, obstacle_slack, angle_slack, eps_angle, max_iter, sphere_slots, tol)
-    xl, xu = problem.xl, problem.xu
+    inset = np.minimum(boundary_margin, 0.25 * (problem.xu - problem.xl))
+    xl, xu = problem.xl + inset, problem.xu - inset
     x_in = np.clip(x0, xl, xu)
     input_report = problem.report(x0)
     n_evals = 1

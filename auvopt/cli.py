@@ -12,8 +12,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 EXIT_OK, EXIT_ERROR, EXIT_BAD_INPUT, EXIT_INVALID = 0, 1, 2, 3
 
 
@@ -113,6 +111,8 @@ def cmd_plan(args) -> int:
 
 # --- track -------------------------------------------------------------------------------------
 def _read_plan(path: str):
+    import numpy as np
+
     from auvopt.planning.scenario import Scenario
 
     p = Path(path)

@@ -406,6 +406,10 @@ def _better(F_a, V_a, F_b, V_b) -> np.ndarray:
     return np.where(fa & fb, F_a < F_b, np.where(fa | fb, fa, V_a < V_b))
 
 
+_INTERRUPTED = ("User_Requested_Stop", "NonIpopt_Exception_Thrown")
+"""IPOPT statuses with which CasADi reports a Ctrl-C (SIGINT) during the solve."""
+
+
 def polish(
     problem: AUVPathProblem,
     x,
@@ -492,6 +496,8 @@ def polish(
         sol = nlp.solver(x0=current, p=params, lbx=xl, ubx=xu, lbg=nlp.lbg, ubg=nlp.ubg)
         stats = nlp.solver.stats()
         status = str(stats.get("return_status", "unknown"))
+        if status in _INTERRUPTED:  # CasADi turns a Ctrl-C inside IPOPT into a failed solve
+            raise KeyboardInterrupt
         iterations += int(stats.get("iter_count", 0))
         done += 1
         cand = np.clip(np.asarray(sol["x"], dtype=float).reshape(-1), xl, xu)

@@ -184,3 +184,13 @@ def test_polish_keeps_waypoints_off_the_faces_of_the_space(problems):
     assert free.report.F <= res.report.F + 1e-9  # the margin costs fitness, never gains it
     with pytest.raises(ValueError, match="boundary_margin"):
         polish(p, x.reshape(-1), boundary_margin=-1.0)
+
+
+def test_hybrid_display_and_history_come_from_the_swarm(problems, capsys):
+    p = problems["space1"]
+    res = minimize(p, Hybrid(), ("n_evals", 2000), seed=1, save_history=True, verbose=True)
+    out = capsys.readouterr().out
+    assert "mutations" in out and "c2" in out  # ImprovedSPSO's display columns
+    n_gen = sum(1 for line in out.splitlines() if line.strip()[:1].isdigit())
+    assert len(res.history) == n_gen >= 40  # one snapshot per swarm generation
+    assert res.F[0] <= min(h.opt[0].F[0] for h in res.history)  # the polish never loses

@@ -142,7 +142,8 @@ class Hybrid(Algorithm):
             problem,
             termination=inner_term,
             seed=self.seed,
-            verbose=self.verbose,
+            verbose=bool(getattr(self.display, "verbose", False)),
+            save_history=self.save_history,
             evaluator=self.evaluator,
         )
         self._finished = False
@@ -157,6 +158,7 @@ class Hybrid(Algorithm):
             self.inner.next()
             self.n_iter = self.inner.n_iter
             self.pop, self.opt = self.inner.pop, self.inner.opt
+            self.history = self.inner.history  # the global stage's generations
         else:
             self._polish_stage()
             self._finished = True

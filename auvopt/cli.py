@@ -170,7 +170,6 @@ def cmd_track(args) -> int:
 # --- compare -----------------------------------------------------------------------------------
 def cmd_compare(args) -> int:
     from auvopt.experiments.compare_report import write_comparison
-    from auvopt.experiments.registry import make_algorithm
     from auvopt.experiments.runner import compare
     from auvopt.planning.scenario import load_scenario
 
@@ -178,8 +177,6 @@ def cmd_compare(args) -> int:
     names = [a.strip() for a in args.algorithms.split(",") if a.strip()]
     if not names:
         raise BadInputError("--algorithms: give at least one algorithm name")
-    for name in names:
-        make_algorithm(name, pop_size=args.pop)
     budget = _budget(args)
     total = len(names) * args.runs * _budget_evals(budget, args.pop)
     with _progress(total, f"compare on {scenario.name}") as bar:

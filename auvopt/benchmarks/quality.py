@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
 from auvopt.benchmarks.best_known import best_known, update_best_known
 from auvopt.experiments.registry import ALGORITHMS
 from auvopt.experiments.runner import Budget, plan
+from auvopt.experiments.tables import summary_rows
 from auvopt.planning.polish import polish
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import load_scenario, shipped_scenarios
@@ -51,11 +53,6 @@ def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: in
     t0 = time.perf_counter()
     _, x = opt.optimize(problem.fitness, iters=n_evals // pop_size, verbose=False)
     return np.asarray(x), time.perf_counter() - t0
-
-
-def _stats(values):
-    v = np.asarray(values, dtype=float)
-    return float(v.mean()), float(np.median(v)), float(v.min())
 
 
 def run(
@@ -156,34 +153,20 @@ def _convergence(curves, n_evals, w3):
 
 
 def _row(algo, runs, polished, ref_time, curves=None, w3=100.0):
-    fit = [rep.F for _, rep, _ in runs]
-    mean, median, best = _stats(fit)
-    feas_len = [rep.length for _, rep, _ in runs if rep.feasible]
-    t = float(np.mean([t for *_, t in runs]))
-    row = {
-        "algorithm": algo,
-        "feasible": sum(rep.feasible for _, rep, _ in runs),
-        "runs": len(runs),
-        "mean_fitness": mean,
-        "median_fitness": median,
-        "best_fitness": best,
-        "mean_length_m": float(np.mean(feas_len)) if feas_len else np.nan,
-        "mean_time_s": t,
-        "time_vs_pymoo_pso": t / ref_time,
-        "f_at_half_budget": np.nan,
-        "evals_to_feasible": np.nan,
-        "polished_feasible": None,
-        "polished_mean_fitness": None,
-        "polished_best_fitness": None,
-    }
+    """The table's statistics (:func:`auvopt.experiments.tables.summary_rows`, the same as
+    ``auvopt compare``) plus counts, the time ratio and the convergence measures."""
+    summary = [SimpleNamespace(fitness=r.F, length=r.length, feasible=r.feasible, time_s=t)
+               for _, r, t in runs]  # fmt: skip
+    row = summary_rows({algo: summary}, polished={algo: polished})[0]
+    row["feasible"] = sum(r.feasible for r in summary)
+    row["time_vs_pymoo_pso"] = row["mean_time_s"] / ref_time
+    row["f_at_half_budget"], row["evals_to_feasible"] = np.nan, np.nan
     if curves:
         n_evals = max(e[-1] for e, _ in curves)
         row["f_at_half_budget"], row["evals_to_feasible"] = _convergence(curves, n_evals, w3)
+    row["polished_feasible"] = None
     if polished:
-        pf = [p.report.F for p in polished]
         row["polished_feasible"] = sum(p.report.feasible for p in polished)
-        row["polished_mean_fitness"] = float(np.mean(pf))
-        row["polished_best_fitness"] = float(np.min(pf))
         row["polish_time_s"] = float(np.mean([p.time_s for p in polished]))
     return row
 

@@ -111,9 +111,8 @@ class PlanResult:
 class _History(Callback):
     """Records the best-so-far fitness and the evaluation count after every generation."""
 
-    def __init__(self, problem: AUVPathProblem, on_generation: Callable[[int], None] | None):
+    def __init__(self, on_generation: Callable[[int], None] | None):
         super().__init__()
-        self.problem = problem
         self.best: list[float] = []
         self.evals: list[int] = []
         self.on_generation = on_generation
@@ -121,7 +120,8 @@ class _History(Callback):
 
     def notify(self, algorithm):
         opt = algorithm.opt
-        f = float(np.min(self.problem.fitness(opt.get("X")))) if len(opt) else math.inf
+        # the penalty form's F is the fitness itself: no re-evaluation
+        f = float(np.min(opt.get("F")[:, 0])) if len(opt) else math.inf
         self.best.append(min(f, self.best[-1]) if self.best else f)
         self.evals.append(int(algorithm.evaluator.n_eval))
         if self.on_generation is not None:
@@ -153,7 +153,7 @@ def plan(
     algo = make_algorithm(algorithm, pop_size=pop_size, **params)
     problem = AUVPathProblem(scenario)
     kernel.warm_up()
-    history = _History(problem, on_generation)
+    history = _History(on_generation)
     t0 = time.perf_counter()
     res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)
     elapsed = time.perf_counter() - t0

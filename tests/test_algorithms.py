@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 from pymoo.core.callback import Callback
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
@@ -14,6 +16,7 @@ from pymoo.termination import get_termination
 
 import auvopt
 from auvopt.algorithms import C_SPSO, PSO, SPSO2011, W_SPSO, ImprovedSPSO
+from auvopt.algorithms.base import BatchEvaluator
 from auvopt.algorithms.common import (
     FEASIBILITY_TOL,
     best_index,
@@ -492,6 +495,36 @@ def test_pymoo_g1(cls):
     res = [run(cls(), get_problem("g1"), ("n_evals", 10_000), seed=s) for s in (1, 2, 3)]
     assert all(r.CV[0] <= FEASIBILITY_TOL for r in res)
     assert np.median([r.F[0] for r in res]) < -5.0
+
+
+@pytest.mark.parametrize(
+    "problem", [ShiftedSphere(), ConstrainedSphere(), get_problem("g1")], ids=lambda p: p.name()
+)
+def test_batch_evaluator_matches_pymoo_evaluator(problem):
+    X = np.random.default_rng(3).uniform(problem.xl, problem.xu, size=(25, problem.n_var))
+    ours, theirs = Population.new(X=X), Population.new(X=X)
+    BatchEvaluator().eval(problem, ours)
+    Evaluator().eval(problem, theirs)
+    for key in ("F", "G", "H", "CV", "feas"):
+        assert np.array_equal(ours.get(key), theirs.get(key)), key
+    assert [ind.evaluated for ind in ours] == [ind.evaluated for ind in theirs]
+    # every individual owns its row: changing one leaves the others alone
+    before = ours.get("F").copy()
+    ours[0].F[:] = -1.0
+    assert np.array_equal(ours.get("F")[1:], before[1:])
+
+
+def test_batch_evaluator_rejects_wrong_number_of_values():
+    class Short(Problem):
+        def __init__(self):
+            super().__init__(n_var=2, n_obj=1, xl=0.0, xu=1.0)
+
+        def _evaluate(self, x, out, *args, **kwargs):
+            out["F"] = np.zeros(len(x))
+            out["extra"] = np.zeros(len(x) - 1)
+
+    with pytest.raises(ValueError, match="returned 4 values of 'extra' for 5 solutions"):
+        BatchEvaluator().eval(Short(), Population.new(X=np.zeros((5, 2))))
 
 
 def test_infeasible_everywhere_returns_least_infeasible_when_asked():

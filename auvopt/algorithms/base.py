@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.evaluator import Evaluator
 from pymoo.core.population import Population
 
 from auvopt.algorithms.common import (
@@ -24,7 +25,7 @@ from auvopt.algorithms.common import (
     progress,
 )
 
-__all__ = ["SwarmAlgorithm", "check_choice", "check_int", "check_real"]
+__all__ = ["BatchEvaluator", "SwarmAlgorithm", "check_choice", "check_int", "check_real"]
 
 
 def check_real(name, value, low=None, high=None, low_open=False, high_open=False):
@@ -57,6 +58,43 @@ def check_choice(name, value, choices):
     return value
 
 
+class BatchEvaluator(Evaluator):
+    """pymoo's :class:`~pymoo.core.evaluator.Evaluator`, writing the results in one pass.
+
+    Same semantics (every returned key set on every individual with ``Individual.set``, the keys
+    marked evaluated), but one loop over the population instead of a ``Population.set`` per key
+    with a copy of every row: each individual's values are rows of one private copy of the
+    problem's output.  For a swarm of 40 this halves pymoo's per-generation evaluation overhead,
+    which dominates a run when the problem itself is a compiled kernel.  The swarm optimisers use
+    it unless an ``evaluator`` is given.
+    """
+
+    def _eval(self, problem, pop, evaluate_values_of, **kwargs):
+        out = problem.evaluate(
+            pop.get("X"), return_values_of=evaluate_values_of, return_as_dictionary=True, **kwargs
+        )
+        rows, broadcast = [], {}
+        for key, value in out.items():
+            if value is None:
+                continue
+            if hasattr(value, "__len__") and not isinstance(value, str):
+                if len(value) != len(pop):
+                    raise ValueError(
+                        f"{type(problem).__name__}.evaluate returned {len(value)} values of "
+                        f"{key!r} for {len(pop)} solutions"
+                    )
+                rows.append((key, np.array(value)))
+            else:
+                broadcast[key] = value
+        keys = set(out)
+        for i, ind in enumerate(pop):
+            for key, value in rows:
+                ind.set(key, value[i])
+            for key, value in broadcast.items():
+                ind.set(key, value)
+            ind.evaluated.update(keys)
+
+
 class SwarmAlgorithm(Algorithm):
     """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (SPEC §5).
 
@@ -71,6 +109,8 @@ class SwarmAlgorithm(Algorithm):
         check_pymoo_kwargs(type(self).__name__, kwargs)
         if kwargs.get("output") is None:
             kwargs["output"] = SwarmOutput(mutations=self.has_mutation)
+        if kwargs.get("evaluator") is None:
+            kwargs["evaluator"] = BatchEvaluator()
         super().__init__(**kwargs)
         self.pop_size = self.params.pop_size
         self.w = self.c1 = self.c2 = None
@@ -152,11 +192,16 @@ class SwarmAlgorithm(Algorithm):
 
     # -- helpers and hooks ---------------------------------------------------------------------
 
-    @staticmethod
-    def _fitness(infills):
-        """Objective and total violation of the evaluated infills; NaN counts as +inf."""
+    def _fitness(self, infills):
+        """Objective and total violation of the evaluated infills; NaN counts as +inf.
+
+        pymoo's CV of an unconstrained problem is 0, so it is only read when there are constraints.
+        """
         F = np.asarray(infills.get("F"), dtype=float)[:, 0]
-        CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
+        if self.problem.n_ieq_constr + self.problem.n_eq_constr > 0:
+            CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
+        else:
+            CV = np.zeros(len(F))
         return np.where(np.isnan(F), np.inf, F), np.where(np.isnan(CV), np.inf, CV)
 
     def _new_infills(self, X):

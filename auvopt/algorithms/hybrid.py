@@ -20,6 +20,7 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
+from auvopt.algorithms.base import BatchEvaluator
 from auvopt.algorithms.common import check_pymoo_kwargs, deb_rank
 from auvopt.planning.geometry import FEASIBILITY_TOL
 from auvopt.planning.polish import polish, polish_eval_cap
@@ -90,6 +91,8 @@ class Hybrid(Algorithm):
             raise ValueError(f"line_starts = {line_starts!r}: must be an integer >= 0")
         if not isinstance(polish_rounds, int) or polish_rounds < 1:
             raise ValueError(f"polish_rounds = {polish_rounds!r}: must be an integer >= 1")
+        if kwargs.get("evaluator") is None:
+            kwargs["evaluator"] = BatchEvaluator()
         super().__init__(**kwargs)
         self.algorithm = (
             algorithm

@@ -23,14 +23,15 @@ def test_bench_quick_report_structure(tmp_path):
     assert BEST_KNOWN_FILE.read_bytes() == before  # quick runs never rewrite the data
     report = (tmp_path / "report.md").read_text()
     for heading in ("## Headline ratios", "## 1. Quality at equal budget", "## 2. Speed",
-                    "## 3. Cost growth", "### space1", "### space2"):  # fmt: skip
+                    "## 3. Cost growth", "## 4. Feasibility against the budget", "### space1",
+                    "### space2"):  # fmt: skip
         assert heading in report, heading
     assert "quick mode" in report and "×" in report
-    for png in ("quality.png", "growth.png"):
+    for png in ("quality.png", "growth.png", "budget.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     res = json.loads((tmp_path / "results.json").read_text())
-    assert set(res) >= {"machine", "evaluate", "simulation", "quality", "growth"}
+    assert set(res) >= {"machine", "evaluate", "simulation", "quality", "growth", "budget"}
     q = res["quality"]["scenarios"]
     names = {row["algorithm"] for row in q["space1"]["rows"]}
     assert {"hybrid", "improved-spso", "spso2011", "pso", "pymoo-pso", "ga", "de", "cmaes"} <= names
@@ -43,3 +44,15 @@ def test_bench_quick_report_structure(tmp_path):
         s = res["growth"][key]
         assert len(s["x"]) == len(s["eval_us_per_path"]) == len(s["run_s"]) >= 3
     assert res["simulation"]["real_time_factor"] > 0
+    curves = res["budget"]["curves"]
+    assert set(curves) == {"improved-spso", "spso2011", "pso", "pymoo-pso", "de"}
+    for points in curves.values():
+        assert [p["n_evals"] for p in points] == [1000, 2000]
+        for p in points:
+            assert p["runs"] == 2
+            assert p["rate_low"] <= p["feasible"] / p["runs"] <= p["rate_high"]
+            # infeasible paths score over 100, feasible ones about 1: the median tells the majority
+            if p["feasible"] == 2:
+                assert p["median_fitness"] < 100
+            if p["feasible"] == 0:
+                assert p["median_fitness"] > 100

@@ -6,7 +6,8 @@ Sections, each printed as ratios against peers measured in the same run:
 2. speed: ``_evaluate`` throughput against the numpy reference (:mod:`~.evaluate`), whole-run
    time against pymoo's PSO (from section 1), the closed-loop simulation's real-time factor and
    its ratio against ``scipy.integrate.solve_ivp`` (:mod:`~.simulation`);
-3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`).
+3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`);
+4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -24,7 +25,7 @@ import numpy as np
 import pymoo
 
 import auvopt
-from auvopt.benchmarks import evaluate, growth, quality, simulation
+from auvopt.benchmarks import budget, evaluate, growth, quality, simulation
 from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["machine_info", "run_suite"]
@@ -84,18 +85,21 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     """Run every section, write the report; returns the results dictionary."""
     t0 = time.perf_counter()
     results = {"machine": machine_info(), "quick": quick}
-    log("[1/4] evaluation throughput ...")
+    log("[1/5] evaluation throughput ...")
     results["evaluate"] = evaluate.run(quick)
-    log("[2/4] closed-loop simulation ...")
+    log("[2/5] closed-loop simulation ...")
     results["simulation"] = simulation.run(quick)
-    log("[3/4] quality at equal budget ...")
+    log("[3/5] quality at equal budget ...")
     results["quality"] = quality.run(quick, update=not quick)
-    log("[4/4] cost growth ...")
+    log("[4/5] cost growth ...")
     results["growth"] = growth.run(quick)
+    log("[5/5] feasibility against the budget ...")
+    results["budget"] = budget.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
         out.save_figure(out_dir / "quality.png", _quality_figure(results["quality"]))
+        out.save_figure(out_dir / "budget.png", budget.budget_figure(results["budget"]))
         out.write_text(out_dir / "report.md", report_markdown(results))
         out.write_json(out_dir / "results.json", results)
     return results
@@ -187,6 +191,16 @@ def report_markdown(r: dict) -> str:
         "",
         f"Whole runs: ImprovedSPSO, {g['n_gen']} generations. Evaluation: batch 40 (swarm "
         "series: batch = swarm size).",
+        "",
+        "## 4. Feasibility against the budget",
+        "",
+        f"{r['budget']['scenario']}, swarm {r['budget']['pop_size']}, seeds "
+        f"{r['budget']['seeds'][0]}–{r['budget']['seeds'][-1]}: feasible runs (median fitness) "
+        "per budget. The band in the figure is the Wilson 95% interval of the feasible rate.",
+        "",
+        "![budget](budget.png)",
+        "",
+        budget.format_table(r["budget"]),
         "",
     ]
     return "\n".join(lines)

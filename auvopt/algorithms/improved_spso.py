@@ -71,7 +71,17 @@ fresh seeds ({t_min 0.1, w_min 0.3}, and that with k_max 5) scored 48 and 49 of 
 earlier screening of about 140 settings (swarm size 10-80, K 1-5, the w / c1 / c2 schedules,
 lambda 0.5-6, k_max 0-40, sigma 0.02-1, both triggers; 8-32 seeds each) found nothing else that
 beat the SPEC defaults on fresh seeds: other swarm sizes, K, sigma and k_max were within the noise
-or worse.
+or worse.  A random search of 64 settings drawn over all fourteen parameters at once (swarm size
+15-60, K 1-6, every schedule parameter, k_max 2-40, sigma 0.02-0.5, both triggers; space2 seeds
+3000-3023) left these defaults first, 21/24 feasible, the best other setting 20/24.
+
+The limit is the budget, not the parameters: on space2 seeds 2000-2063 these defaults find a
+feasible path in 20/64 runs at 5,000 evaluations, 52/64 at 10,000 and 64/64 at 20,000 (the
+schedule stretches with T), and the first feasible path of a successful 10,000-evaluation run
+comes late, at 7,900 evaluations (median), when the falling inertia and rising c2 let the swarm
+converge.  Single changes re-checked on those 64 seeds: mutation off 39, k_max 30 53, sigma 0.05
+52, lambda1 = lambda2 = 1 42, {t_min 0.05, w_max 0.8} 54, hypersphere "uniform" 2; the
+constrained form of the problem 48.
 """
 
 

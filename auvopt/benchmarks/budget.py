@@ -70,23 +70,27 @@ def format_table(result: dict) -> str:
 
 
 def budget_figure(result: dict):
-    """Two panels against the budget (log axis): feasible rate with its Wilson 95% interval, and
+    """Two panels against the budget (log axis): feasible rate with its Wilson 95% interval as error
+    bars (planners drawn side by side), and
     the median fitness (log axis; infeasible runs score over 100)."""
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     fig = Figure(figsize=(12, 4.6), layout="constrained")
     ax_rate, ax_F = fig.subplots(1, 2)
-    for name, points in result["curves"].items():
+    n = len(result["curves"])
+    for i, (name, points) in enumerate(result["curves"].items()):
         x = np.array([p["n_evals"] for p in points])
-        rate = np.array([p["feasible"] / p["runs"] for p in points])
-        low = np.array([p["rate_low"] for p in points])
-        high = np.array([p["rate_high"] for p in points])
-        (line,) = ax_rate.plot(x, 100 * rate, marker="o", label=name)
-        ax_rate.fill_between(x, 100 * low, 100 * high, color=line.get_color(), alpha=0.12)
+        shift = 1.04 ** (i - (n - 1) / 2)  # side by side on the log axis, so bars stay readable
+        rate = 100 * np.array([p["feasible"] / p["runs"] for p in points])
+        low = 100 * np.array([p["rate_low"] for p in points])
+        high = 100 * np.array([p["rate_high"] for p in points])
+        ax_rate.errorbar(
+            x * shift, rate, yerr=(rate - low, high - rate), marker="o", capsize=3, label=name
+        )
         ax_F.plot(x, [p["median_fitness"] for p in points], marker="o", label=name)
     runs = len(result["seeds"])
-    ax_rate.set_ylabel(f"feasible runs (% of {runs}; band: Wilson 95%)")
+    ax_rate.set_ylabel(f"feasible runs (% of {runs}; bars: Wilson 95%)")
     ax_rate.set_ylim(-3, 103)
     ax_rate.set_title("Runs that find a feasible path")
     ax_F.set_yscale("log")
@@ -98,7 +102,7 @@ def budget_figure(result: dict):
         ax.xaxis.set_major_formatter(ScalarFormatter())
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("budget (evaluations, log)")
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(
         f"{result['scenario']}: feasibility against the budget "

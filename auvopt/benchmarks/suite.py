@@ -196,7 +196,7 @@ def report_markdown(r: dict) -> str:
         "",
         f"{r['budget']['scenario']}, swarm {r['budget']['pop_size']}, seeds "
         f"{r['budget']['seeds'][0]}–{r['budget']['seeds'][-1]}: feasible runs (median fitness) "
-        "per budget. The band in the figure is the Wilson 95% interval of the feasible rate.",
+        "per budget. The bars in the figure are the Wilson 95% intervals of the feasible rate.",
         "",
         "![budget](budget.png)",
         "",

@@ -80,8 +80,9 @@ def box_inside_length(A, B, lower, upper):
     D = (B[..., None, :] - A) + np.zeros_like(lower)
     moving = D != 0.0
     safe_d = np.where(moving, D, 1.0)
-    t_a = (lower - A) / safe_d
-    t_b = (upper - A) / safe_d
+    with np.errstate(over="ignore"):  # a subnormal component gives +-inf: the right limit
+        t_a = (lower - A) / safe_d
+        t_b = (upper - A) / safe_d
     inside_slab = (A > lower) & (A < upper)
     t_enter = np.where(moving, np.minimum(t_a, t_b), np.where(inside_slab, -np.inf, np.inf))
     t_exit = np.where(moving, np.maximum(t_a, t_b), np.where(inside_slab, np.inf, -np.inf))

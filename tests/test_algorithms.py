@@ -514,6 +514,17 @@ def test_batch_evaluator_matches_pymoo_evaluator(problem):
     assert np.array_equal(ours.get("F")[1:], before[1:])
 
 
+@pytest.mark.parametrize("cls", ALGORITHMS)
+def test_batch_evaluator_is_the_default_and_a_given_evaluator_is_kept(cls):
+    assert type(cls().evaluator) is BatchEvaluator
+    given = Evaluator()
+    assert cls(evaluator=given).evaluator is given
+    problem = ConstrainedSphere()
+    ours = run(cls(), problem, ("n_gen", 20))
+    theirs = run(cls(evaluator=Evaluator()), problem, ("n_gen", 20))
+    assert np.array_equal(ours.X, theirs.X) and np.array_equal(ours.F, theirs.F)
+
+
 def test_batch_evaluator_rejects_wrong_number_of_values():
     class Short(Problem):
         def __init__(self):

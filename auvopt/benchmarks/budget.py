@@ -70,9 +70,9 @@ def format_table(result: dict) -> str:
 
 
 def budget_figure(result: dict):
-    """Two panels against the budget (log axis): feasible rate with its Wilson 95% interval as error
-    bars (planners drawn side by side), and
-    the median fitness (log axis; infeasible runs score over 100)."""
+    """Two panels against the budget (log axis): the feasible rate with its Wilson 95% interval as
+    error bars (planners drawn side by side), and the median fitness (log axis; infeasible runs
+    score over 100)."""
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter, ScalarFormatter
 

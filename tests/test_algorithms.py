@@ -34,6 +34,7 @@ from auvopt.algorithms.common import (
     threshold_mutation,
     update_counters,
 )
+from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
 
 ALGORITHMS = [PSO, SPSO2011, ImprovedSPSO]
 
@@ -321,10 +322,14 @@ def test_schedule_uses_t_from_termination(termination):
         assert c2 == pytest.approx(0.8 + 0.8 * tau**2, abs=1e-12)
     assert rec.coef[2][0] == pytest.approx(0.9)  # tau = 0.2 = t_min: the peak
     assert rec.coef[5][0] == pytest.approx(0.4 + 0.5 * (1 - (0.3 / 0.8) ** 2))
-    # the re-tuned default starts the social factor at 0.1 (C2_MIN)
+    # the re-tuned defaults (SPEC_DEFAULTS): c2 from 0 to 1.82 with lambda2 = 1.83, and so on
     rec = Recorder()
     run(ImprovedSPSO(pop_size=20), problem, termination, callback=rec)
-    assert [c[2] for c in rec.coef] == pytest.approx([0.1 + 1.5 * (g / 10) ** 2 for g in range(10)])
+    for g, (w, c1, c2) in enumerate(rec.coef):
+        tau = g / 10
+        assert w == pytest.approx(nonlinear_inertia(tau, 0.47, 0.82, 0.22, 0.2), abs=1e-12)
+        assert c1 == pytest.approx(1.57 - 0.79 * tau**2.84, abs=1e-12)
+        assert c2 == pytest.approx(1.82 * tau**1.83, abs=1e-12)
     rec = Recorder()
     run(PSO(pop_size=20), get_problem("sphere", n_var=3), termination, callback=rec)
     assert [c[0] for c in rec.coef] == pytest.approx([0.9 - 0.05 * g for g in range(10)])
@@ -339,7 +344,7 @@ def test_fixed_coefficients_override_schedules():
         callback=rec,
     )
     assert all(c[0] == 0.5 and c[2] == 1.0 for c in rec.coef)
-    assert rec.coef[-1][1] == pytest.approx(1.6 - 0.8 * 0.8**2)
+    assert rec.coef[-1][1] == pytest.approx(1.57 - 0.79 * 0.8**2.84)  # c1 still scheduled
 
 
 def test_progress_other_termination_uses_perc():
@@ -574,7 +579,7 @@ def test_infeasible_everywhere_returns_least_infeasible_when_asked():
         (ImprovedSPSO, {"t_min": 0.0}, "t_min"),
         (ImprovedSPSO, {"t_min": 1.0}, "t_min"),
         (ImprovedSPSO, {"c1_min": 2.0}, "c1_min"),
-        (ImprovedSPSO, {"c2_max": 0.05}, "c2_min"),
+        (ImprovedSPSO, {"c2_min": 0.5, "c2_max": 0.4}, "c2_min"),
         (ImprovedSPSO, {"lambda1": 0.0}, "lambda1"),
         (ImprovedSPSO, {"mutation_trigger": "always"}, "mutation_trigger"),
         (ImprovedSPSO, {"k_max": -1}, "k_max"),
@@ -599,7 +604,13 @@ def test_parameters_and_public_names():
     assert auvopt.ImprovedSPSO is ImprovedSPSO and auvopt.SPSO2011 is SPSO2011 and auvopt.PSO is PSO
     p = ImprovedSPSO(k_max=7).parameters
     assert p["k_max"] == 7 and p["sigma"] == 0.2 and p["mutation_trigger"] == "global"
-    assert p["c2_min"] == 0.1 and ImprovedSPSO.spec_defaults().parameters["c2_min"] == 0.8
+    spec = ImprovedSPSO.spec_defaults().parameters
+    assert spec == ImprovedSPSO().parameters | SPEC_DEFAULTS  # it changes exactly those
+    assert (spec["K"], spec["w0"], spec["w_max"], spec["w_min"], spec["t_min"]) == (
+        3, 0.6, 0.9, 0.4, 0.2
+    )  # fmt: skip
+    assert (spec["c1_max"], spec["c1_min"], spec["c2_min"], spec["c2_max"]) == (1.6, 0.8, 0.8, 1.6)
+    assert (spec["lambda1"], spec["lambda2"], spec["sigma"]) == (2.0, 2.0, 0.2)
     assert SPSO2011().parameters == {
         "pop_size": 40,
         "K": 3,

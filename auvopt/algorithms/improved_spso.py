@@ -33,61 +33,56 @@ from auvopt.algorithms.common import (
 )
 from auvopt.algorithms.spso2011 import HYPERSPHERE_CHOICES, SPSOCore
 
-__all__ = ["C2_MIN", "MUTATION_TRIGGERS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
+__all__ = ["MUTATION_TRIGGERS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
 
 MUTATION_TRIGGERS = ("global", "stagnation")
 
-SPEC_DEFAULTS = {"c2_min": 0.8}
-"""The SPEC §5 values of the parameters whose defaults were re-tuned (see :data:`C2_MIN`)."""
+SPEC_DEFAULTS = {
+    "w0": 0.6,
+    "w_max": 0.9,
+    "w_min": 0.4,
+    "c1_max": 1.6,
+    "c1_min": 0.8,
+    "c2_min": 0.8,
+    "c2_max": 1.6,
+    "lambda1": 2.0,
+    "lambda2": 2.0,
+    "k_max": 10,
+}
+"""The SPEC §5 values of the parameters whose defaults were re-tuned for issue 3.
 
-C2_MIN = 0.1
-"""Default start value of the social factor c2 (SPEC §5 says 0.8; re-tuned for issue 3).
+``pop_size`` (40), ``K`` (3), ``t_min`` (0.2), ``sigma`` (0.2) and the ``"global"`` trigger keep
+their SPEC values, so ImprovedSPSO with SPSO2011's coefficients and no mutation is still SPSO2011
+(K = 4 scored the same as 3 in the confirmation: 233/256 and 63/64).  The re-tuned defaults come
+from a parameter study on seeds the benchmark does not use (penalty form, 10,000 evaluations,
+swarm 40; ``docs/studies/improved_spso_defaults.md``): a random search over all parameters, two
+rounds of a local search (200 perturbations each, sequential halving over 16, 64 and 192 seeds of
+space2), then a confirmation on fresh seeds (6000 and up), feasible runs:
 
-Parameter study (ImprovedSPSO, penalty form, 10,000 evaluations, swarm 40, every other parameter at
-its SPEC value; seeds 1001-1064 on space2 and 1001-1032 on space1, none of them a benchmark seed),
-feasible runs and mean fitness:
+=========================  ===============  ==============  ===========  ===========
+setting                    space2 (256)     space1 (64)     forest (32)  narrow (32)
+=========================  ===============  ==============  ===========  ===========
+SPEC §5                    111/256 (43%)    63/64           2/32         6/32
+c2_min 0.1, else SPEC      200/256 (78%)    62/64           1/32         11/32
+re-tuned (these defaults)  231/256 (90%)    64/64           5/32         13/32
+=========================  ===============  ==============  ===========  ===========
 
-==========  ==============  ===============
-c2_min      space2 (64)     space1 (32)
-==========  ==============  ===============
-0.8 (SPEC)  35/64, 65.07    31/32, 4.27
-0.3         43/64, 44.07    31/32, 4.30
-0.2         50/64, 28.85    32/32, 1.14
-0.1         54/64, 19.20    31/32, 4.26
-0.0         50/64, 26.94    31/32, 4.32
-==========  ==============  ===============
+What the search moved: a social factor that starts at zero and ends higher (c2 0 -> 1.82), a
+lower start and peak of the inertia (0.47 -> 0.82, falling to 0.22), a cognitive factor that
+stays high longer (lambda1 2.84) and a mutation that fires sooner (k_max 7).  The particles
+search around their own bests first instead of the whole swarm collapsing early into the basin
+of one tangled infeasible path; space2 is where that happens.  The price is a later first
+feasible path (see the benchmark).
 
-(SPSO2011 on the same seeds: 26/64, 82.76 and 32/32, 1.14.)  Confirmed on fresh seeds (space2
-1065-1128, space1 1033-1064): c2_min = 0.8 gives 28/64, 80.36 and 32/32, 1.14; c2_min = 0.1
-gives 50/64, 30.61 and 32/32, 1.14.
-
-A social pull that starts near zero lets the particles search around their own bests first,
-instead of the whole swarm collapsing early into the basin of one tangled infeasible path; space2
-is where that happens.  The price is a later first feasible path (see the benchmark).
-
-Not adopted: second-order changes on top of c2_min = 0.1 (t_min 0.1, w_min 0.3, lambda2 3,
-k_max 5, sigma 0.1) scored 55-58 of 64 on the first seeds, but the two combinations re-run on the
-fresh seeds ({t_min 0.1, w_min 0.3}, and that with k_max 5) scored 48 and 49 of 64, no better.  An
-earlier screening of about 140 settings (swarm size 10-80, K 1-5, the w / c1 / c2 schedules,
-lambda 0.5-6, k_max 0-40, sigma 0.02-1, both triggers; 8-32 seeds each) found nothing else that
-beat the SPEC defaults on fresh seeds: other swarm sizes, K, sigma and k_max were within the noise
-or worse.  A random search of 64 settings drawn over all fourteen parameters at once (swarm size
-15-60, K 1-6, every schedule parameter, k_max 2-40, sigma 0.02-0.5, both triggers; space2 seeds
-3000-3023) left these defaults first, 21/24 feasible, the best other setting 20/24.
-
-The limit is the budget, not the parameters: on space2 seeds 2000-2063 these defaults find a
-feasible path in 20/64 runs at 5,000 evaluations, 52/64 at 10,000 and 64/64 at 20,000 (the
-schedule stretches with T), and the first feasible path of a successful 10,000-evaluation run
-comes late, at 7,900 evaluations (median), when the falling inertia and rising c2 let the swarm
-converge.  Single changes re-checked on those 64 seeds: mutation off 39, k_max 30 53, sigma 0.05
-52, lambda1 = lambda2 = 1 42, {t_min 0.05, w_max 0.8} 54, hypersphere "uniform" 2; the
-constrained form of the problem 48.
+The remaining limit is the budget: the feasible rate on space2 still rises with it (benchmark
+section 4), and no setting of the study reaches the ~97% per run that 8 feasible runs out of 8
+would need reliably.
 """
 
 
 @dataclass(frozen=True)
 class ImprovedSPSOParams:
-    """Validated parameters of :class:`ImprovedSPSO` (SPEC §5 defaults, except :data:`C2_MIN`).
+    """Validated parameters of :class:`ImprovedSPSO` (defaults re-tuned, see :data:`SPEC_DEFAULTS`).
 
     ``w``, ``c1``, ``c2``: ``None`` (the default) follows the schedule; a number fixes that
     coefficient for the whole run and overrides its schedule parameters.
@@ -95,18 +90,18 @@ class ImprovedSPSOParams:
 
     pop_size: int = 40
     K: int = 3
-    w0: float = 0.6
-    w_max: float = 0.9
-    w_min: float = 0.4
+    w0: float = 0.47
+    w_max: float = 0.82
+    w_min: float = 0.22
     t_min: float = 0.2
-    c1_max: float = 1.6
-    c1_min: float = 0.8
-    c2_min: float = C2_MIN
-    c2_max: float = 1.6
-    lambda1: float = 2.0
-    lambda2: float = 2.0
+    c1_max: float = 1.57
+    c1_min: float = 0.78
+    c2_min: float = 0.0
+    c2_max: float = 1.82
+    lambda1: float = 2.84
+    lambda2: float = 1.83
     mutation: bool = True
-    k_max: int = 10
+    k_max: int = 7
     sigma: float = 0.2
     mutation_trigger: str = "global"
     hypersphere: str = "clerc"
@@ -158,14 +153,16 @@ class ImprovedSPSO(SPSOCore):
     K : number of random informants per particle (default 3).
     w0, w_max, w_min, t_min : inertia schedule — rises linearly from ``w0`` to ``w_max`` over the
         first ``t_min`` of the run (a fraction of T), then falls quadratically to ``w_min`` at
-        the end (defaults 0.6, 0.9, 0.4, 0.2).
+        the end (defaults 0.47, 0.82, 0.22, 0.2; SPEC §5: 0.6, 0.9, 0.4, 0.2).
     c1_max, c1_min, lambda1 : cognitive factor ``c1_max - (c1_max - c1_min) tau^lambda1``
-        (defaults 1.6, 0.8, 2).
+        (defaults 1.57, 0.78, 2.84; SPEC §5: 1.6, 0.8, 2).
     c2_min, c2_max, lambda2 : social factor ``c2_min + (c2_max - c2_min) tau^lambda2``
-        (defaults 0.1, 1.6, 2; SPEC §5 has c2_min = 0.8, see :data:`C2_MIN` for the study behind
-        the change and :meth:`spec_defaults` for the SPEC's values).
+        (defaults 0, 1.82, 1.83; SPEC §5: 0.8, 1.6, 2).  The defaults were re-tuned for issue 3:
+        :data:`SPEC_DEFAULTS` has the study and the SPEC's values, :meth:`spec_defaults` builds
+        the SPEC's algorithm.
     mutation : switch the threshold mutation on (default) or off; off draws no random numbers.
-    k_max : counter threshold; a particle mutates when its counter exceeds it (default 10).
+    k_max : counter threshold; a particle mutates when its counter exceeds it (default 7;
+        SPEC §5: 10).
     sigma : mutation amplitude as a fraction of each variable's range (default 0.2).
     mutation_trigger : ``"global"`` (default, the paper) or ``"stagnation"``.
     hypersphere : ``"clerc"`` (default) or ``"uniform"``, as in :class:`SPSO2011`.
@@ -181,18 +178,18 @@ class ImprovedSPSO(SPSOCore):
         self,
         pop_size=40,
         K=3,
-        w0=0.6,
-        w_max=0.9,
-        w_min=0.4,
+        w0=0.47,
+        w_max=0.82,
+        w_min=0.22,
         t_min=0.2,
-        c1_max=1.6,
-        c1_min=0.8,
-        c2_min=C2_MIN,
-        c2_max=1.6,
-        lambda1=2.0,
-        lambda2=2.0,
+        c1_max=1.57,
+        c1_min=0.78,
+        c2_min=0.0,
+        c2_max=1.82,
+        lambda1=2.84,
+        lambda2=1.83,
         mutation=True,
-        k_max=10,
+        k_max=7,
         sigma=0.2,
         mutation_trigger="global",
         hypersphere="clerc",

@@ -32,7 +32,7 @@ REFERENCE = "pymoo-pso"
 
 VARIANTS = {"improved-spso (SPEC defaults)": ("improved-spso", SPEC_DEFAULTS)}
 """Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as SPEC §5 had it before the
-issue-3 re-tuning of ``c2_min`` (see :data:`auvopt.algorithms.improved_spso.C2_MIN`)."""
+issue-3 re-tuning (see :data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):

@@ -32,7 +32,8 @@ _PROBLEMS: dict = {}
 def perturb(centre: dict, scale: float, rng) -> dict:
     """A valid setting near ``centre``: log-normal factors, additive noise on c2_min, K +-1."""
     d = ImprovedSPSOParams(**centre)
-    p = {k: getattr(d, k) * float(np.exp(rng.normal(0, scale))) for k in (*SCALED, "sigma")}
+    p = dict(centre)  # what is not perturbed (trigger, hypersphere, ...) stays as given
+    p |= {k: getattr(d, k) * float(np.exp(rng.normal(0, scale))) for k in (*SCALED, "sigma")}
     p["c2_min"] = float(np.clip(d.c2_min + rng.normal(0, 0.08), 0.0, 0.6))
     p["t_min"] = float(np.clip(p["t_min"], 0.02, 0.9))
     p["w0"], p["w_min"] = min(p["w0"], p["w_max"]), min(p["w_min"], p["w_max"])

@@ -20,22 +20,8 @@ class SettingsError(ValueError):
     """Invalid tracking settings or override keyword (the message names the field and value)."""
 
 
-_POSITIVE = (
-    "k_u",
-    "k_q",
-    "k_r",
-    "k_psi",
-    "k_theta",
-    "delta_h",
-    "delta_v",
-    "R_acc",
-    "dt",
-    "u_d",
-    "t_max_factor",
-    "tau_u_max",
-    "tau_q_max",
-    "tau_r_max",
-)
+_POSITIVE = (*CONTROLLER_PARAMETERS, "R_acc", "dt", "t_max_factor")
+"""The fields that must be finite and > 0: every controller parameter and three more."""
 
 
 @dataclass(frozen=True)

@@ -56,9 +56,14 @@ def run(quick: bool = False, scenario: str = "space2", pop_size: int = 40) -> di
     return {"scenario": scenario, "pop_size": pop_size, "seeds": seeds, "curves": curves}
 
 
+def _budgets(result: dict) -> list[int]:
+    """The budgets of the curves (every planner was run at the same ones)."""
+    return [p["n_evals"] for p in next(iter(result["curves"].values()))]
+
+
 def format_table(result: dict) -> str:
     """Markdown table: one row per planner, one column per budget: feasible runs (median F)."""
-    budgets = [p["n_evals"] for p in next(iter(result["curves"].values()))]
+    budgets = _budgets(result)
     lines = [
         "| planner | " + " | ".join(f"{b:,} evals" for b in budgets) + " |",
         "|---|" + "---:|" * len(budgets),
@@ -98,7 +103,7 @@ def budget_figure(result: dict):
     ax_F.set_title("Median fitness of the runs")
     for ax in (ax_rate, ax_F):
         ax.set_xscale("log")
-        ax.set_xticks([p["n_evals"] for p in next(iter(result["curves"].values()))])
+        ax.set_xticks(_budgets(result))
         ax.xaxis.set_major_formatter(ScalarFormatter())
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("budget (evaluations, log)")

@@ -77,6 +77,7 @@ def cmd_plan(args) -> int:
             budget=budget,
             pop_size=args.pop,
             seed=args.seed,
+            encoding=args.encoding,
             on_generation=bar.update,
         )
     out_dir = Path(args.out)
@@ -106,6 +107,12 @@ def cmd_plan(args) -> int:
         )
     )
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
+    if not rep.feasible:
+        print(
+            f"auvopt plan: no feasible path found on {scenario.name} with {args.algorithm} "
+            f"(violation V = {rep.V:.3g}); the goal may be unreachable",
+            file=sys.stderr,
+        )
     return EXIT_OK if rep.feasible else EXIT_INVALID
 
 
@@ -279,6 +286,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_budget(p)
     p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
+    p.add_argument(
+        "--encoding",
+        default="absolute",
+        choices=["absolute", "corridor", "corridor-roadmap"],
+        help="decision vector: absolute waypoints (the paper's, default), offsets in a corridor "
+        "along the straight line, or along the shortest roadmap route",
+    )
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")
     p.set_defaults(func=cmd_plan)

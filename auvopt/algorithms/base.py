@@ -15,6 +15,7 @@ import numpy as np
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.evaluator import Evaluator
 from pymoo.core.population import Population
+from pymoo.core.sampling import Sampling
 
 from auvopt.algorithms.common import (
     SwarmOutput,
@@ -23,9 +24,17 @@ from auvopt.algorithms.common import (
     deb_better,
     from_unit,
     progress,
+    to_unit,
 )
 
-__all__ = ["BatchEvaluator", "SwarmAlgorithm", "check_choice", "check_int", "check_real"]
+__all__ = [
+    "BatchEvaluator",
+    "SwarmAlgorithm",
+    "check_choice",
+    "check_int",
+    "check_real",
+    "check_sampling",
+]
 
 
 def check_real(name, value, low=None, high=None, low_open=False, high_open=False):
@@ -49,6 +58,16 @@ def check_int(name, value, low):
     if value < low:
         raise ValueError(f"{name} must be >= {low}, got {value!r}")
     return int(value)
+
+
+def check_sampling(name, sampling):
+    """``sampling`` as pymoo's algorithms take it: None, a ``Sampling``, a ``Population`` or an
+    array of positions ``(pop_size, n_var)``; anything else is a ``ValueError``."""
+    if sampling is None or isinstance(sampling, (Sampling, Population, np.ndarray, list, tuple)):
+        return sampling
+    raise ValueError(
+        f"{name}: sampling = {sampling!r} must be a pymoo Sampling, a Population or an array"
+    )
 
 
 def check_choice(name, value, choices):
@@ -105,8 +124,9 @@ class SwarmAlgorithm(Algorithm):
 
     has_mutation = False
 
-    def __init__(self, **kwargs):
+    def __init__(self, sampling=None, **kwargs):
         check_pymoo_kwargs(type(self).__name__, kwargs)
+        self.sampling = check_sampling(type(self).__name__, sampling)
         if kwargs.get("output") is None:
             kwargs["output"] = SwarmOutput(mutations=self.has_mutation)
         if kwargs.get("evaluator") is None:
@@ -147,7 +167,10 @@ class SwarmAlgorithm(Algorithm):
 
     def _initialize_infill(self):
         M, D = self.pop_size, self.problem.n_var
-        X = self.random_state.random((M, D))
+        if self.sampling is None:  # SPEC §5: uniform in the box (bit for bit as before)
+            X = self.random_state.random((M, D))
+        else:
+            X = to_unit(self._initial_positions(M), self.xl, self.xu)
         V = self._initial_velocity(X)
         self.w, self.c1, self.c2 = self._coefficients(0.0)
         self._pending = (X, V)
@@ -191,6 +214,25 @@ class SwarmAlgorithm(Algorithm):
         self.opt = self.pop[[self._best]]
 
     # -- helpers and hooks ---------------------------------------------------------------------
+
+    def _initial_positions(self, M):
+        """The ``M`` initial positions (problem space) drawn from ``self.sampling``."""
+        s = self.sampling
+        if isinstance(s, Sampling):
+            X = s.do(self.problem, M, random_state=self.random_state).get("X")
+        elif isinstance(s, Population):
+            X = s.get("X")
+        else:
+            X = s
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape != (M, self.problem.n_var):
+            raise ValueError(
+                f"{type(self).__name__}: sampling gave positions of shape {X.shape}; the swarm "
+                f"needs ({M}, {self.problem.n_var}) (pop_size x n_var)"
+            )
+        if not np.all(np.isfinite(X)):
+            raise ValueError(f"{type(self).__name__}: sampling gave non-finite positions")
+        return np.clip(X, self.xl, self.xu)
 
     def _fitness(self, infills):
         """Objective and total violation of the evaluated infills; NaN counts as +inf.

@@ -1,10 +1,16 @@
-"""Two-stage planner: a global swarm search, then the CasADi/IPOPT polish of its best (issue 8).
+"""Three-stage planner: OMPL roadmap routes, a global swarm search started on them, then the
+CasADi/IPOPT polish of the best candidates.
 
-``minimize(problem, Hybrid(), ("n_evals", 10000), seed=1)`` runs the inner algorithm
+``minimize(problem, Hybrid(), ("n_evals", 10000), seed=1)`` first looks for collision-free
+routes in distinct passages with OMPL (:func:`~auvopt.planning.roadmap.find_routes`, seeded from
+the run's seed), starts part of the swarm on them
+(:class:`~auvopt.planning.sampling.RoadmapSampling`) and adds the best ``route_starts``
+converted routes to the polish's starts.  Then it runs the inner algorithm
 (:class:`~auvopt.algorithms.ImprovedSPSO` by default) on the evaluation budget minus what the
 polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.polish` on the
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
-ranked by Deb's rules (SPEC §5), and on ``line_starts`` deterministic starts near the straight
+ranked by Deb's rules (SPEC §5), on the best ``route_starts`` roadmap routes, and on
+``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (IPOPT tolerance :data:`FIRST_PASS_TOL`) — then
 refines the best of these by the exact SPEC §4 evaluation (tolerance :data:`REFINE_TOL`) and
 returns it.  The polish is deterministic, so a run is reproducible from its seed.
@@ -13,6 +19,7 @@ returns it.  The polish is deterministic, so a run is reproducible from its seed
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 
 import numpy as np
@@ -25,6 +32,8 @@ from auvopt.algorithms.common import check_pymoo_kwargs, deb_rank
 from auvopt.planning.geometry import FEASIBILITY_TOL
 from auvopt.planning.polish import polish, polish_eval_cap
 from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x
+from auvopt.planning.sampling import RoadmapSampling
 
 __all__ = ["FIRST_PASS_TOL", "REFINE_TOL", "Hybrid", "line_starts"]
 
@@ -58,17 +67,26 @@ class Hybrid(Algorithm):
         :func:`line_starts`).
     polish_rounds
         ``rounds`` of each :func:`~auvopt.planning.polish.polish` call (default 3).
+    roadmap
+        The roadmap stage: ``True`` (default settings), a
+        :class:`~auvopt.planning.roadmap.RoadmapSettings`, or ``False`` (off: the swarm starts
+        uniformly and the polish gets no route starts, as before the roadmap existed).
+    route_starts
+        How many of the converted routes (best first, Deb's rules) are polished (default 2).
     **kwargs
         Only pymoo ``Algorithm`` keywords (``termination``, ``seed``, ``verbose``, ...).
 
     Budget: with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget()``
-    evaluations, ``polish_budget() = (n_polish + line_starts + 1) * polish_eval_cap(polish_rounds)
-    + 1``, and the polish stage at most the rest, so the run never exceeds E exact evaluations.
+    evaluations, ``polish_budget() = (n_polish + line_starts + route_starts + 1) *
+    polish_eval_cap(polish_rounds) + routes + 1`` (``routes``: the converted roadmap routes ranked
+    by one exact evaluation each), and the polish stage at most the rest, so the run never
+    exceeds E exact evaluations.
     With any other termination the global stage gets that termination and the polish's
     evaluations come on top.  ``res.X``/``res.F`` are the returned path; ``res.algorithm.data``
     holds ``raw_X``, ``raw_F`` (the global stage's best), ``candidates`` (the starts polished),
     ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each start, then of the
-    refinement), ``global_time_s`` and ``polish_time_s``.
+    refinement), ``roadmap_time_s``, ``global_time_s`` and ``polish_time_s``;
+    ``res.algorithm.routes`` holds the roadmap's routes.
     """
 
     def __init__(
@@ -78,6 +96,8 @@ class Hybrid(Algorithm):
         n_polish: int = 1,
         line_starts: int = 2,
         polish_rounds: int = 3,
+        roadmap: RoadmapSettings | bool = True,
+        route_starts: int = 2,
         **kwargs,
     ):
         check_pymoo_kwargs(type(self).__name__, kwargs)
@@ -91,6 +111,12 @@ class Hybrid(Algorithm):
             raise ValueError(f"line_starts = {line_starts!r}: must be an integer >= 0")
         if not isinstance(polish_rounds, int) or polish_rounds < 1:
             raise ValueError(f"polish_rounds = {polish_rounds!r}: must be an integer >= 1")
+        if not isinstance(route_starts, int) or route_starts < 0:
+            raise ValueError(f"route_starts = {route_starts!r}: must be an integer >= 0")
+        if roadmap is True:
+            roadmap = RoadmapSettings()
+        if roadmap is not False and not isinstance(roadmap, RoadmapSettings):
+            raise ValueError(f"roadmap = {roadmap!r}: True, False or a RoadmapSettings")
         if kwargs.get("evaluator") is None:
             kwargs["evaluator"] = BatchEvaluator()
         super().__init__(**kwargs)
@@ -102,6 +128,9 @@ class Hybrid(Algorithm):
         self.n_polish = n_polish
         self.line_starts = line_starts
         self.polish_rounds = polish_rounds
+        self.roadmap = roadmap or None
+        self.route_starts = route_starts if self.roadmap else 0
+        self.routes: list[np.ndarray] = []
         self.inner = None
         self._finished = False
 
@@ -115,12 +144,15 @@ class Hybrid(Algorithm):
             "n_polish": self.n_polish,
             "line_starts": self.line_starts,
             "polish_rounds": self.polish_rounds,
+            "roadmap": None if self.roadmap is None else dataclasses.asdict(self.roadmap),
+            "route_starts": self.route_starts,
         }
 
     def polish_budget(self) -> int:
         """Most exact evaluations the polish stage can use (the final re-evaluation included)."""
-        n_calls = self.n_polish + self.line_starts + 1
-        return n_calls * polish_eval_cap(self.polish_rounds) + 1
+        n_calls = self.n_polish + self.line_starts + self.route_starts + 1
+        n_routes = 0 if self.roadmap is None else self.roadmap.routes
+        return n_calls * polish_eval_cap(self.polish_rounds) + n_routes + 1
 
     def _setup(self, problem, **kwargs):
         if not isinstance(problem, AUVPathProblem):
@@ -141,6 +173,14 @@ class Hybrid(Algorithm):
         else:
             inner_term = copy.deepcopy(term)
         self.inner = copy.deepcopy(self.algorithm)
+        t0 = time.perf_counter()
+        self.routes = []
+        if self.roadmap is not None:
+            seed = 0 if self.seed is None else int(self.seed)
+            self.routes = find_routes(problem, dataclasses.replace(self.roadmap, seed=seed))
+            if self.routes and getattr(self.inner, "sampling", False) is None:
+                self.inner.sampling = RoadmapSampling(routes=self.routes)
+        self.data["roadmap_time_s"] = time.perf_counter() - t0
         self.inner.setup(
             problem,
             termination=inner_term,
@@ -188,12 +228,25 @@ class Hybrid(Algorithm):
                     break
         return np.array(chosen)
 
+    def _route_starts(self) -> np.ndarray:
+        """The best ``route_starts`` converted roadmap routes (Deb's rules, exact SPEC §4)."""
+        if not self.routes or self.route_starts == 0:
+            return np.empty((0, self.problem.n_var))
+        X = np.array([route_to_x(self.problem, r) for r in self.routes])
+        t = self.problem.terms(X)
+        self.evaluator.n_eval += len(X)
+        F = self.problem.fitness(X)
+        order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])))
+        return X[order[: self.route_starts]]
+
     def _polish_stage(self) -> None:
         t_global = time.time() - self.start_time
         t0 = time.perf_counter()
         problem = self.problem
         cands = self._candidates()
-        starts = np.concatenate([cands, line_starts(problem, self.line_starts)])
+        starts = np.concatenate(
+            [cands, self._route_starts(), line_starts(problem, self.line_starts)]
+        )
         results = [
             polish(problem, x, rounds=self.polish_rounds, tol=FIRST_PASS_TOL) for x in starts
         ]

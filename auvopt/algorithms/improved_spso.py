@@ -168,6 +168,9 @@ class ImprovedSPSO(SPSOCore):
     hypersphere : ``"clerc"`` (default) or ``"uniform"``, as in :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
+    sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
+        (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
+        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """

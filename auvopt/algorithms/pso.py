@@ -53,6 +53,9 @@ class PSO(SwarmAlgorithm):
         for a constant weight.
     c1, c2 : cognitive and social acceleration coefficients (default 2.0 each).
     max_velocity_rate : velocity clamp as a fraction of each variable's range (default 0.2).
+    sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
+        (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
+        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """

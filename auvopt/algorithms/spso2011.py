@@ -87,6 +87,9 @@ class SPSO2011(SPSOCore):
     c : acceleration coefficient (default 0.5 + ln 2 ~ 1.193).
     hypersphere : ``"clerc"`` (radius ``R U``, Clerc's default) or ``"uniform"`` (``R U^(1/D)``,
         uniform in the ball).
+    sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
+        (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
+        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """

@@ -17,11 +17,13 @@ from pymoo.algorithms.soo.nonconvex.pso import PSO as PymooPSO
 from pymoo.core.algorithm import Algorithm
 
 from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+from auvopt.algorithms.ompl_planner import OMPLBITstar, OMPLInformedRRTstar, OMPLRRTConnect
 
 __all__ = [
     "ALGORITHMS",
     "COMPARE_ALGORITHMS",
     "DEFAULT_ALGORITHM",
+    "OMPL_ALGORITHMS",
     "PAPER_ALGORITHMS",
     "UnknownAlgorithmError",
     "make_algorithm",
@@ -36,17 +38,26 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "ga": GA,
     "de": DE,
     "cmaes": CMAES,
+    "ompl-rrtconnect": OMPLRRTConnect,
+    "ompl-bitstar": OMPLBITstar,
+    "ompl-informed-rrtstar": OMPLInformedRRTstar,
 }
-"""Name -> pymoo Algorithm class; every one takes ``pop_size`` (CMA-ES as its population)."""
+"""Name -> pymoo Algorithm class; every one takes ``pop_size`` (CMA-ES as its population; OMPL's
+planners ignore it and run for their ``time_limit``, default 1 s)."""
 
 DEFAULT_ALGORITHM = "hybrid"
-"""The best planner the project has (issue 8): ImprovedSPSO, then a CasADi/IPOPT polish."""
+"""The best planner the project has: OMPL roadmap routes, ImprovedSPSO started on them, then a
+CasADi/IPOPT polish (:class:`auvopt.algorithms.Hybrid`)."""
 
 PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de", "cmaes")
 """The paper's three swarms and pymoo's baselines."""
 
-COMPARE_ALGORITHMS = ("hybrid", *PAPER_ALGORITHMS)
-"""What ``auvopt compare`` runs by default: the paper's set and auvopt's default planner."""
+OMPL_ALGORITHMS = ("ompl-rrtconnect", "ompl-bitstar", "ompl-informed-rrtstar")
+"""OMPL's planners as peers (:mod:`auvopt.algorithms.ompl_planner`)."""
+
+COMPARE_ALGORITHMS = ("hybrid", *PAPER_ALGORITHMS, *OMPL_ALGORITHMS)
+"""What ``auvopt compare`` runs by default: the paper's set, OMPL's planners and auvopt's
+default planner."""
 
 _PYMOO_KEYS = {"pop_size"}
 

@@ -137,12 +137,15 @@ def plan(
     pop_size: int = 40,
     seed: int = 1,
     params: dict | None = None,
+    encoding: str = "absolute",
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
     """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
 
-    The penalty form of the problem is optimised; ``params`` are the algorithm's keywords;
-    ``on_generation(new_evals)`` is called after every generation (progress bars).
+    The penalty form of the problem is optimised, in the decision-vector ``encoding``
+    (``"absolute"``, ``"corridor"`` along the straight line, or ``"corridor-roadmap"`` along the
+    shortest roadmap route; :mod:`auvopt.planning.encoding`); ``params`` are the algorithm's
+    keywords; ``on_generation(new_evals)`` is called after every generation (progress bars).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -151,7 +154,10 @@ def plan(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
     algo = make_algorithm(algorithm, pop_size=pop_size, **params)
-    problem = AUVPathProblem(scenario)
+    if encoding == "corridor-roadmap":
+        problem = AUVPathProblem(scenario, encoding="corridor", reference="roadmap")
+    else:
+        problem = AUVPathProblem(scenario, encoding=encoding)
     kernel.warm_up()
     history = _History(on_generation)
     t0 = time.perf_counter()
@@ -169,6 +175,7 @@ def plan(
             "pop_size": pop_size,
             **params,
             budget.termination[0]: budget.termination[1],
+            "encoding": encoding,
         },
         x=x,
         waypoints=problem.decode(x),

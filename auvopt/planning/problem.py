@@ -24,6 +24,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from auvopt.planning import geometry, kernel
+from auvopt.planning.encoding import ENCODINGS, AbsoluteEncoding, CorridorEncoding
 from auvopt.planning.scenario import Scenario, load_scenario
 
 __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
@@ -82,8 +83,16 @@ class AUVPathProblem(Problem):
         Multi form only: add a third objective, minus the clearance (m).
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
-
-    The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
+    encoding
+        ``"absolute"`` (default, SPEC §3: ``X = [x1, y1, z1, …, xn, yn, zn]``, bounded by the
+        space) or ``"corridor"`` (offsets from stations along a reference route, see
+        :mod:`auvopt.planning.encoding`).
+    reference
+        Corridor only: the reference route ``(k, 3)`` start -> goal, or ``"roadmap"`` for the
+        shortest route of :func:`auvopt.planning.roadmap.find_routes` (default settings, so
+        deterministic); default the straight line.
+    corridor_width
+        Corridor only: half-width of the corridor (m; default 0.3 x start–goal distance).
     """
 
     def __init__(
@@ -93,6 +102,9 @@ class AUVPathProblem(Problem):
         weights: tuple[float, float, float] = (1.0, 0.1, 100.0),
         clearance: bool = False,
         backend: str = "numba",
+        encoding: str = "absolute",
+        reference=None,
+        corridor_width: float | None = None,
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
@@ -105,6 +117,10 @@ class AUVPathProblem(Problem):
             isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w
         ):
             raise ValueError(f"weights = {weights!r}: must be three finite numbers >= 0")
+        if encoding not in ENCODINGS:
+            raise ValueError(f"encoding = {encoding!r}: unknown (known: {', '.join(ENCODINGS)})")
+        if encoding == "absolute" and (reference is not None or corridor_width is not None):
+            raise ValueError("reference, corridor_width: only for encoding='corridor'")
         if clearance and form != "multi":
             raise ValueError("clearance = True: the clearance objective exists in form='multi'")
         self.scenario = scenario
@@ -119,13 +135,21 @@ class AUVPathProblem(Problem):
         self._spheres = scenario.sphere_arrays(inflated=True)
         self._boxes = scenario.box_arrays(inflated=True)
         n = scenario.n_waypoints
+        if encoding == "absolute":
+            self.encoding = AbsoluteEncoding(scenario, n)
+        else:
+            if isinstance(reference, str):
+                if reference != "roadmap":
+                    raise ValueError(f"reference = {reference!r}: a route array or 'roadmap'")
+                reference = _roadmap_reference(self)
+            self.encoding = CorridorEncoding(scenario, n, reference, corridor_width)
         n_obj = 1 if form != "multi" else (3 if clearance else 2)
         super().__init__(
             n_var=3 * n,
             n_obj=n_obj,
             n_ieq_constr=0 if form == "penalty" else 3,
-            xl=np.tile(scenario.lower_array, n),
-            xu=np.tile(scenario.upper_array, n),
+            xl=self.encoding.xl,
+            xu=self.encoding.xu,
         )
 
     # --- encoding (SPEC §3) ------------------------------------------------------------------
@@ -138,7 +162,7 @@ class AUVPathProblem(Problem):
         W = np.empty((N, self.n_waypoints + 2, 3))
         W[:, 0] = self.start
         W[:, -1] = self.goal
-        W[:, 1:-1] = X.reshape(N, self.n_waypoints, 3)
+        W[:, 1:-1] = self.encoding.decode(X)
         return W
 
     def decode(self, x) -> np.ndarray:
@@ -149,14 +173,17 @@ class AUVPathProblem(Problem):
         return self.decode_population(x[None])[0]
 
     def encode(self, waypoints) -> np.ndarray:
-        """The inverse of :meth:`decode`: ``(n + 2, 3)`` waypoints (or the ``(n, 3)`` free ones)."""
+        """The inverse of :meth:`decode`: ``(n + 2, 3)`` waypoints (or the ``(n, 3)`` free ones).
+
+        For the corridor encoding a waypoint outside the corridor is moved to the nearest
+        representable point."""
         P = np.asarray(waypoints, dtype=float)
         n = self.n_waypoints
         if P.shape == (n + 2, 3):
             P = P[1:-1]
         if P.shape != (n, 3):
             raise ValueError(f"waypoints have shape {P.shape}: expected ({n + 2}, 3) or ({n}, 3)")
-        return P.reshape(-1).copy()
+        return self.encoding.encode(P)
 
     # --- evaluation (SPEC §4) ----------------------------------------------------------------
     def terms(self, X) -> dict[str, np.ndarray]:
@@ -242,5 +269,13 @@ class AUVPathProblem(Problem):
     def __repr__(self) -> str:
         return (
             f"AUVPathProblem({self.scenario.name!r}, form={self.form!r}, "
-            f"weights={self.weights}, n_var={self.n_var})"
+            f"weights={self.weights}, encoding={self.encoding.name!r}, n_var={self.n_var})"
         )
+
+
+def _roadmap_reference(problem: AUVPathProblem) -> np.ndarray:
+    """The shortest roadmap route of the problem's scene (the straight line if none is found)."""
+    from auvopt.planning.roadmap import find_routes
+
+    routes = find_routes(problem)
+    return routes[0] if routes else None

@@ -78,6 +78,7 @@ def cmd_plan(args) -> int:
             pop_size=args.pop,
             seed=args.seed,
             encoding=args.encoding,
+            sampling=args.sampling,
             on_generation=bar.update,
         )
     out_dir = Path(args.out)
@@ -292,6 +293,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["absolute", "corridor", "corridor-roadmap"],
         help="decision vector: absolute waypoints (the paper's, default), offsets in a corridor "
         "along the straight line, or along the shortest roadmap route",
+    )
+    p.add_argument(
+        "--sampling",
+        default="uniform",
+        choices=["uniform", "roadmap"],
+        help="initial population: uniform (default) or a quarter on OMPL roadmap routes "
+        "(planners that take sampling=; the hybrid always uses the roadmap)",
     )
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")

@@ -199,6 +199,7 @@ class ImprovedSPSO(SPSOCore):
         w=None,
         c1=None,
         c2=None,
+        sampling=None,
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -223,7 +224,7 @@ class ImprovedSPSO(SPSOCore):
             c1,
             c2,
         )
-        super().__init__(**kwargs)
+        super().__init__(sampling=sampling, **kwargs)
 
     @classmethod
     def spec_defaults(cls, **kwargs):

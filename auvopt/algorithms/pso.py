@@ -68,10 +68,11 @@ class PSO(SwarmAlgorithm):
         c1=2.0,
         c2=2.0,
         max_velocity_rate=0.2,
+        sampling=None,
         **kwargs,
     ):
         self.params = PSOParams(pop_size, w_start, w_end, c1, c2, max_velocity_rate)
-        super().__init__(**kwargs)
+        super().__init__(sampling=sampling, **kwargs)
 
     def _initial_velocity(self, X):
         return np.zeros_like(X)

@@ -94,9 +94,11 @@ class SPSO2011(SPSOCore):
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """
 
-    def __init__(self, pop_size=40, K=3, w=W_SPSO, c=C_SPSO, hypersphere="clerc", **kwargs):
+    def __init__(
+        self, pop_size=40, K=3, w=W_SPSO, c=C_SPSO, hypersphere="clerc", sampling=None, **kwargs
+    ):
         self.params = SPSO2011Params(pop_size, K, w, c, hypersphere)
-        super().__init__(**kwargs)
+        super().__init__(sampling=sampling, **kwargs)
 
     def _coefficients(self, tau):
         return self.params.w, self.params.c, self.params.c

@@ -30,9 +30,24 @@ __all__ = ["run"]
 
 REFERENCE = "pymoo-pso"
 
-VARIANTS = {"improved-spso (SPEC defaults)": ("improved-spso", SPEC_DEFAULTS)}
-"""Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as SPEC §5 had it before the
-issue-3 re-tuning (see :data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`)."""
+VARIANTS = {
+    "improved-spso (SPEC defaults)": {"algorithm": "improved-spso", "params": SPEC_DEFAULTS},
+    "hybrid (no roadmap)": {"algorithm": "hybrid", "params": {"roadmap": False}},
+    "improved-spso + roadmap sampling": {"algorithm": "improved-spso", "sampling": "roadmap"},
+    "improved-spso, corridor": {"algorithm": "improved-spso", "encoding": "corridor"},
+    "improved-spso + roadmap, corridor on route": {
+        "algorithm": "improved-spso",
+        "sampling": "roadmap",
+        "encoding": "corridor-roadmap",
+    },
+    "de + roadmap sampling": {"algorithm": "de", "sampling": "roadmap"},
+}
+"""Extra rows: a label -> keywords of :func:`~auvopt.experiments.runner.plan`.  ImprovedSPSO as
+SPEC §5 had it before the issue-3 re-tuning (:data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`);
+the hybrid as it was before the roadmap stage; and the swarm with each of the roadmap's parts
+(roadmap routes in the initial swarm; the corridor encoding along the straight line; both, the
+corridor along the shortest route), so the effect of each change is visible beside the paper's
+setting (absolute encoding, uniform start: the plain rows)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):
@@ -80,17 +95,10 @@ def run(
         raw: dict[str, list] = {}
         curves = {}
         for label in algorithms:
-            algo, params = VARIANTS.get(label, (label, {}))
+            variant = VARIANTS.get(label, {"algorithm": label})
             runs, curve = [], []
             for s in seeds:
-                r = plan(
-                    sc,
-                    algo,
-                    budget=Budget(n_evals=n_evals),
-                    pop_size=pop_size,
-                    seed=s,
-                    params=params,
-                )
+                r = plan(sc, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s, **variant)
                 runs.append((r.x, r.report, r.time_s))
                 curve.append((r.history_evals, r.history))
             raw[label], curves[label] = runs, curve

@@ -23,13 +23,22 @@ from pymoo.optimize import minimize
 
 import auvopt
 from auvopt.experiments.output import json_safe
-from auvopt.experiments.registry import COMPARE_ALGORITHMS, DEFAULT_ALGORITHM, make_algorithm
+from auvopt.experiments.registry import (
+    COMPARE_ALGORITHMS,
+    DEFAULT_ALGORITHM,
+    algorithm_keywords,
+    make_algorithm,
+)
 from auvopt.planning import kernel
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
+from auvopt.planning.sampling import RoadmapSampling
 from auvopt.planning.scenario import Scenario, load_scenario
 
-__all__ = ["SCHEMA", "CompareResult", "PlanResult", "Budget", "compare", "plan"]
+__all__ = ["SAMPLINGS", "SCHEMA", "CompareResult", "PlanResult", "Budget", "compare", "plan"]
+
+SAMPLINGS = ("uniform", "roadmap")
+"""Initial populations :func:`plan` offers: pymoo's/SPEC §5's uniform one, or roadmap routes."""
 
 SCHEMA = 1
 """Version of the plan JSON layout."""
@@ -138,6 +147,7 @@ def plan(
     seed: int = 1,
     params: dict | None = None,
     encoding: str = "absolute",
+    sampling: str = "uniform",
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
     """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
@@ -145,7 +155,9 @@ def plan(
     The penalty form of the problem is optimised, in the decision-vector ``encoding``
     (``"absolute"``, ``"corridor"`` along the straight line, or ``"corridor-roadmap"`` along the
     shortest roadmap route; :mod:`auvopt.planning.encoding`); ``params`` are the algorithm's
-    keywords; ``on_generation(new_evals)`` is called after every generation (progress bars).
+    keywords; ``sampling="roadmap"`` starts a quarter of the population on OMPL roadmap routes
+    (:class:`~auvopt.planning.sampling.RoadmapSampling`, for every planner that takes
+    ``sampling=``); ``on_generation(new_evals)`` is called after every generation (progress bars).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -153,7 +165,14 @@ def plan(
     params = dict(params or {})
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
-    algo = make_algorithm(algorithm, pop_size=pop_size, **params)
+    if sampling not in SAMPLINGS:
+        raise ValueError(f"sampling = {sampling!r}: unknown (known: {', '.join(SAMPLINGS)})")
+    built = dict(params)
+    if sampling == "roadmap":
+        if "sampling" not in algorithm_keywords(algorithm):
+            raise ValueError(f"sampling = 'roadmap': {algorithm} takes no sampling")
+        built["sampling"] = RoadmapSampling()
+    algo = make_algorithm(algorithm, pop_size=pop_size, **built)
     if encoding == "corridor-roadmap":
         problem = AUVPathProblem(scenario, encoding="corridor", reference="roadmap")
     else:
@@ -176,6 +195,7 @@ def plan(
             **params,
             budget.termination[0]: budget.termination[1],
             "encoding": encoding,
+            "sampling": sampling,
         },
         x=x,
         waypoints=problem.decode(x),

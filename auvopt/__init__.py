@@ -23,11 +23,15 @@ _EXPORTS = {
     "Box": "auvopt.planning.scenario",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
+    "find_routes": "auvopt.planning.roadmap",
     "load_scenario": "auvopt.planning.scenario",
+    "OMPLPlanner": "auvopt.algorithms.ompl_planner",
     "PathReport": "auvopt.planning.problem",
     "polish": "auvopt.planning.polish",
     "PolishResult": "auvopt.planning.polish",
     "PSO": "auvopt.algorithms",
+    "RoadmapSampling": "auvopt.planning.sampling",
+    "RoadmapSettings": "auvopt.planning.roadmap",
     "Scenario": "auvopt.planning.scenario",
     "ScenarioError": "auvopt.planning.scenario",
     "simulate": "auvopt.sim",
@@ -44,11 +48,15 @@ __all__ = [
     "Box",
     "Hybrid",
     "ImprovedSPSO",
+    "find_routes",
     "load_scenario",
+    "OMPLPlanner",
     "PathReport",
     "polish",
     "PolishResult",
     "PSO",
+    "RoadmapSampling",
+    "RoadmapSettings",
     "Scenario",
     "ScenarioError",
     "simulate",
@@ -75,8 +83,11 @@ def __dir__():
 
 if TYPE_CHECKING:
     from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+    from auvopt.algorithms.ompl_planner import OMPLPlanner
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
+    from auvopt.planning.roadmap import RoadmapSettings, find_routes
+    from auvopt.planning.sampling import RoadmapSampling
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario
     from auvopt.sim import TrackingReport, TrackingSettings, simulate
     from auvopt.vehicle import AUVModel, AUVParams

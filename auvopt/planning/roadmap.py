@@ -270,17 +270,39 @@ def find_routes(problem, settings: RoadmapSettings | None = None) -> list[np.nda
 
 
 # --- conversion into the problem's encoding ----------------------------------------------------
-def _fit_count(route: np.ndarray, n: int) -> np.ndarray:
-    """The route with exactly ``n`` interior points: corners kept and the longest legs split
-    (fewer corners than ``n``), or ``n`` points resampled by arc length (more)."""
-    interior = len(route) - 2
-    if interior > n:
+def _fit_count(problem, route: np.ndarray, n: int) -> np.ndarray:
+    """The route with exactly ``n`` interior points.
+
+    Fewer corners than ``n``: the spare points first chamfer corners that turn more than the
+    limit (the corner is replaced by two points on its legs, a quarter or a tenth of the shorter
+    leg away, when the cut is collision-free: one sharp turn becomes two of about half), then split
+    the longest legs (halves of a free segment are free).  More corners than ``n``: ``n`` points
+    resampled by arc length."""
+    if len(route) - 2 > n:
         return _resample(route, n + 2)
-    pts = [p for p in route]
+    pts = list(route)
     while len(pts) - 2 < n:
-        legs = np.linalg.norm(np.diff(np.array(pts), axis=0), axis=1)
-        k = int(np.argmax(legs))
-        pts.insert(k + 1, 0.5 * (pts[k] + pts[k + 1]))
+        P = np.array(pts)
+        turn, _ = _angles(P)
+        done = False
+        for i in np.argsort(-turn) + 1:
+            if turn[i - 1] <= problem.scenario.max_turn:
+                break
+            before, after = P[i - 1] - P[i], P[i + 1] - P[i]
+            short = min(np.linalg.norm(before), np.linalg.norm(after))
+            for f in (0.25, 0.1):
+                a = P[i] + f * short * before / np.linalg.norm(before)
+                b = P[i] + f * short * after / np.linalg.norm(after)
+                if segments_free(problem, a[None], b[None])[0]:
+                    pts[i : i + 1] = [a, b]
+                    done = True
+                    break
+            if done:
+                break
+        if not done:
+            legs = np.linalg.norm(np.diff(P, axis=0), axis=1)
+            k = int(np.argmax(legs))
+            pts.insert(k + 1, 0.5 * (pts[k] + pts[k + 1]))
     return np.array(pts)
 
 
@@ -327,6 +349,6 @@ def route_to_x(problem, route: np.ndarray) -> np.ndarray:
     into a feasible path (the limits may need more waypoints than ``n``); judge the result with
     ``problem.report``.
     """
-    W = _fit_count(np.asarray(route, float), problem.n_waypoints)
+    W = _fit_count(problem, np.asarray(route, float), problem.n_waypoints)
     W = _repair(problem, W)
     return problem.encode(W)

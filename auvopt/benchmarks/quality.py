@@ -5,7 +5,8 @@ numbers are what a user gets.  Per scenario and algorithm: feasible rate, mean /
 fitness, mean path length, mean time and its ratio to pymoo's PSO, the gap of the mean fitness to
 the best path ever found for that scenario (``best_known.json``), and the same statistics after
 the CasADi polish of each run's result (:func:`auvopt.polish`), so the gain of the polish and of
-the swarm are each visible.  pyswarms' global-best PSO joins as an optional peer when installed.
+the swarm are each visible.  OMPL's planners get the hybrid's median planning time of the same
+scenario as their wall time.  pyswarms' global-best PSO joins as an optional peer when installed.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from auvopt.algorithms.hybrid import Hybrid, line_starts
 from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
 from auvopt.benchmarks.best_known import best_known, update_best_known
-from auvopt.experiments.registry import ALGORITHMS
+from auvopt.experiments.registry import ALGORITHMS, OMPL_ALGORITHMS
 from auvopt.experiments.runner import Budget, plan
 from auvopt.experiments.tables import summary_rows
 from auvopt.planning.polish import polish
@@ -96,6 +97,9 @@ def run(
         curves = {}
         for label in algorithms:
             variant = VARIANTS.get(label, {"algorithm": label})
+            if label in OMPL_ALGORITHMS and "hybrid" in raw:  # the hybrid's wall time
+                hybrid_time = float(np.median([t for *_, t in raw["hybrid"]]))
+                variant = {**variant, "params": {"time_limit": hybrid_time}}
             runs, curve = [], []
             for s in seeds:
                 r = plan(sc, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s, **variant)

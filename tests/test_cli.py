@@ -125,9 +125,12 @@ def test_compare_small(tmp_path):
                "--evals", "1000", "--out", tmp_path)  # fmt: skip
     assert r.returncode in (0, 3), r.stderr
     table = (tmp_path / "table.md").read_text()
-    assert "improved-spso" in table and "| de |" in table and "p vs improved-spso" in table
+    assert "improved-spso" in table and "| de |" in table and "Fisher p (Holm)" in table
+    assert "Comparisons with improved-spso" in table
     csv_lines = (tmp_path / "table.csv").read_text().splitlines()
-    assert csv_lines[0].startswith("algorithm,runs,feasible_rate") and len(csv_lines) == 3
+    assert csv_lines[0].startswith("algorithm,runs,feasible_runs") and len(csv_lines) == 3
+    rows = {r["algorithm"]: r for r in json.loads((tmp_path / "runs.json").read_text())["summary"]}
+    assert rows["de"]["max_evals"] <= 1000 and rows["improved-spso"]["max_evals"] <= 1000
     runs = json.loads((tmp_path / "runs.json").read_text())
     assert [r["seed"] for r in runs["runs"]["de"]] == [1, 2]
     assert "polished: mean F" in table

@@ -14,28 +14,64 @@ from auvopt.experiments.runner import Budget, compare, plan
 from auvopt.experiments.tables import markdown_table, summary_rows, to_csv
 
 
-def run(F, L, feasible, t=1.0):
-    return SimpleNamespace(fitness=F, length=L, feasible=feasible, time_s=t)
+def run(F, L, feasible, t=1.0, evals=(100, 200), best=None):
+    best = [F, F] if best is None else best
+    return SimpleNamespace(
+        fitness=F,
+        length=L,
+        feasible=feasible,
+        time_s=t,
+        history=np.array(best),
+        history_evals=np.array(evals),
+        history_time_s=np.array([0.5 * t, t]),
+    )
 
 
 def test_summary_rows_hand_worked():
     runs = {
         "improved-spso": [run(1.0, 500, True), run(1.1, 520, True), run(1.2, 540, True)],
-        "de": [run(2.0, 600, True), run(3.0, 700, True), run(150.0, 900, False)],
+        "de": [
+            run(2.0, 600, True, best=[1.04, 1.0]),
+            run(3.0, 700, True),
+            run(150.0, 900, False, evals=(100, 300)),
+        ],
+        "pso": [run(1.05, 510, True), run(1.15, 530, True), run(1.25, 550, True)],
     }
-    rows = {r["algorithm"]: r for r in summary_rows(runs)}
+    rows = {r["algorithm"]: r for r in summary_rows(runs, best_known=1.0)}
     de = rows["de"]
-    assert de["feasible_rate"] == pytest.approx(2 / 3)
+    assert de["feasible_runs"] == 2 and de["feasible_rate"] == pytest.approx(2 / 3)
     assert de["shortest_length_m"] == 600 and de["mean_length_m"] == 650  # feasible runs only
     assert de["mean_fitness"] == pytest.approx(155 / 3) and de["median_fitness"] == 3.0
-    # completely separated samples of 3 and 3: exact two-sided p = 2 / C(6, 3) = 0.1
-    assert de["p_vs_improved_spso"] == pytest.approx(0.1)
+    assert de["median_fitness_feasible"] == 2.5
+    assert de["mean_evals"] == pytest.approx(700 / 3) and de["max_evals"] == 300
+    # targets 1.05 and 1.01: the first de run reaches 1.05 at 100 evals, 1.01 at 200
+    assert de["reached_5pct"] == 1 and de["median_evals_to_5pct"] == 100
+    assert de["reached_1pct"] == 1 and de["median_evals_to_1pct"] == 200
+    assert de["median_time_to_1pct_s"] == 1.0
+    ref = rows["improved-spso"]
+    assert ref["reached_1pct"] == 1 and ref["median_evals_to_1pct"] == 100
+    # Fisher 2/3 vs 3/3: P(table) = C(5,2) C(1,1) / C(6,3) = 10/20; two-sided p = 1
+    assert de["p_feasibility"] == pytest.approx(1.0)
+    # feasible runs 2, 3 vs 1, 1.1, 1.2, all worse: exact p = 2 / C(5, 2) = 0.2, A12 = 0
+    assert de["p_feasible_fitness"] == pytest.approx(0.2) and de["a12_feasible"] == 0.0
+    # all runs, infeasible last: 3 vs 3 separated: p = 0.1; Holm over 2 comparisons
+    assert de["p_all_ranked"] == pytest.approx(0.1) and de["a12_all"] == 0.0
+    pso = rows["pso"]
+    # pso interleaves: 1.05 > 1.0; 1.15 > 1.0, 1.1; 1.25 > all: A12 = P(pso < ref) = 3/9
+    assert pso["a12_feasible"] == pytest.approx(3 / 9)
+    p_de, p_pso = de["p_all_ranked"], pso["p_all_ranked"]
+    lo, hi = sorted([p_de, p_pso])
+    assert min(rows[n]["p_all_ranked_holm"] for n in ("de", "pso")) == pytest.approx(2 * lo)
+    assert max(rows[n]["p_all_ranked_holm"] for n in ("de", "pso")) == pytest.approx(
+        max(2 * lo, hi)
+    )
     assert de["significant"] is False
-    assert math.isnan(rows["improved-spso"]["p_vs_improved_spso"])
+    assert math.isnan(ref["p_all_ranked"]) and ref["significant"] is None
     md = markdown_table(list(rows.values()), "t")
-    assert "| de | 2/3 | 600 | 650 |" in md
+    assert "| de | 2/3 (0.21–0.94) | 600 | 650 | 2.5 (n=2) |" in md
+    assert "Holm-adjusted over the 2 other rows" in md
     csv = to_csv(list(rows.values())).splitlines()
-    assert csv[0].split(",")[:3] == ["algorithm", "runs", "feasible_rate"] and len(csv) == 3
+    assert csv[0].split(",")[:3] == ["algorithm", "runs", "feasible_runs"] and len(csv) == 4
 
 
 def test_atomic_output_all_or_nothing(tmp_path):

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from auvopt.benchmarks.best_known import best_known
 from auvopt.experiments.output import AtomicOutput
 from auvopt.experiments.plan_figures import convergence_figure, paths_figure
 from auvopt.experiments.runner import CompareResult
 from auvopt.experiments.tables import markdown_table, summary_rows, to_csv
 from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario, shipped_scenarios
 
 __all__ = ["write_comparison"]
 
@@ -20,7 +22,12 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
     from auvopt.sim import simulate
 
     sc = result.scenario
-    rows = summary_rows(result.runs, polished=result.polished)
+    known = best_known(sc.name) if sc.name in shipped_scenarios() else None
+    if known and load_scenario(sc.name) != sc:  # an edited copy of a shipped scene
+        known = None
+    rows = summary_rows(
+        result.runs, polished=result.polished, best_known=known["fitness"] if known else None
+    )
     budget = result.budget.termination
     title = (
         f"{sc.name}: {len(result.seeds)} runs per algorithm (seeds {result.seeds[0]}–"

@@ -69,9 +69,12 @@ class PlanResult:
     history: np.ndarray = field(repr=False)
     """Best-so-far fitness after each generation."""
     history_evals: np.ndarray = field(repr=False)
-    """Evaluations done by then."""
+    """Work done by then, in equivalent evaluations (exact ones plus the NLP's, see
+    :mod:`auvopt.planning.effort`)."""
     time_s: float
     """Planning time (s), start-up excluded."""
+    history_time_s: np.ndarray = field(default=None, repr=False)
+    """Wall time (s) since the start of the run after each generation."""
 
     @property
     def fitness(self) -> float:
@@ -100,6 +103,7 @@ class PlanResult:
             "report": self.report.to_dict(),
             "history": self.history.tolist(),
             "history_evals": self.history_evals.tolist(),
+            "history_time_s": None if self.history_time_s is None else self.history_time_s.tolist(),
             "time_s": self.time_s,
             "auvopt_version": auvopt.__version__,
             "pymoo_version": pymoo.__version__,
@@ -115,6 +119,8 @@ class _History(Callback):
         super().__init__()
         self.best: list[float] = []
         self.evals: list[int] = []
+        self.times: list[float] = []
+        self.t0 = time.perf_counter()
         self.on_generation = on_generation
         self._seen = 0
 
@@ -124,6 +130,7 @@ class _History(Callback):
         f = float(np.min(opt.get("F")[:, 0])) if len(opt) else math.inf
         self.best.append(min(f, self.best[-1]) if self.best else f)
         self.evals.append(int(algorithm.evaluator.n_eval))
+        self.times.append(time.perf_counter() - self.t0)
         if self.on_generation is not None:
             self.on_generation(self.evals[-1] - self._seen)
             self._seen = self.evals[-1]
@@ -154,7 +161,7 @@ def plan(
     problem = AUVPathProblem(scenario)
     kernel.warm_up()
     history = _History(on_generation)
-    t0 = time.perf_counter()
+    t0 = history.t0 = time.perf_counter()
     res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)
     elapsed = time.perf_counter() - t0
     X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
@@ -176,6 +183,7 @@ def plan(
         history=np.array(history.best),
         history_evals=np.array(history.evals),
         time_s=elapsed,
+        history_time_s=np.array(history.times),
     )
 
 

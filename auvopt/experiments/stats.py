@@ -1,0 +1,117 @@
+"""The statistics of a planner comparison, as a referee expects them (issue 17).
+
+Each algorithm is compared with one reference (ImprovedSPSO by default) over its R seeded runs:
+
+- **feasibility rate** ``k/n`` with its Wilson score interval (Wilson 1927; Brown, Cai & DasGupta
+  2001 recommend it over the Wald interval for small ``n``), compared by **Fisher's exact test**
+  on the 2 x 2 table (feasible, infeasible) x (algorithm, reference);
+- **fitness among feasible runs**: two-sided Mann–Whitney U (Wilcoxon rank-sum) on the feasible
+  runs' penalty fitness only (an infeasible run's fitness is a penalty, not a path quality);
+- **fitness over all runs, infeasible ranked last**: two-sided Mann–Whitney U on the runs' ranks
+  in Deb's order (every feasible run before every infeasible one; feasible runs by fitness,
+  infeasible runs by penalty fitness, which grows with the violation);
+- **effect size** beside every Mann–Whitney p: Vargha–Delaney ``A12`` (Vargha & Delaney 2000),
+  here ``P(algorithm better than reference) + ½ P(tie)`` (lower fitness is better): 0.5 = no
+  difference, 1 = the algorithm always better, 0 = always worse; 0.56 / 0.64 / 0.71 are the
+  conventional small / medium / large thresholds (distance from 0.5 alike);
+- **Holm's step-down correction** (Holm 1979) over the k − 1 comparisons of each test family
+  (one family per column: feasibility, feasible fitness, all-runs fitness), controlling the
+  family-wise error rate at ``alpha``.
+
+Every number says how many runs it rests on (``n_*`` keys).  scipy does the tests
+(:func:`scipy.stats.fisher_exact`, :func:`scipy.stats.mannwhitneyu`, exact distribution when
+there are no ties and the samples are small) and the Wilson interval
+(:meth:`scipy.stats.binomtest(...).proportion_ci(method="wilson")`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.stats import binomtest, fisher_exact, mannwhitneyu
+
+__all__ = [
+    "ALPHA",
+    "a12",
+    "deb_ranks",
+    "fisher_feasibility",
+    "holm",
+    "mann_whitney",
+    "wilson_interval",
+]
+
+ALPHA = 0.05
+"""Family-wise error rate of the Holm-corrected comparisons."""
+
+
+def wilson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a rate ``k/n``; ``(nan, nan)`` when ``n = 0``."""
+    if n == 0:
+        return (math.nan, math.nan)
+    if not (0 <= k <= n):
+        raise ValueError(f"wilson_interval: k = {k!r} must be in 0..n = {n!r}")
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+def fisher_feasibility(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-sided Fisher exact p of the rates ``k1/n1`` and ``k2/n2``; nan if a sample is empty."""
+    if n1 == 0 or n2 == 0:
+        return math.nan
+    return float(fisher_exact([[k1, n1 - k1], [k2, n2 - k2]], alternative="two-sided").pvalue)
+
+
+def a12(x: Sequence[float], y: Sequence[float]) -> float:
+    """Vargha–Delaney ``A12 = P(X < Y) + ½ P(X = Y)`` for lower-is-better samples ``x``, ``y``.
+
+    The probability that a run of ``x`` is better (lower) than a run of ``y``, ties counted half;
+    ``nan`` if a sample is empty.  Equals ``U_y / (m n)`` with Mann–Whitney's ``U`` of ``y``.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if len(x) == 0 or len(y) == 0:
+        return math.nan
+    less = np.sum(x[:, None] < y[None, :])
+    ties = np.sum(x[:, None] == y[None, :])
+    return float((less + 0.5 * ties) / (len(x) * len(y)))
+
+
+def mann_whitney(x: Sequence[float], y: Sequence[float]) -> float:
+    """Two-sided Mann–Whitney U p-value; 1 when all values are equal, nan if a sample is empty."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if len(x) == 0 or len(y) == 0:
+        return math.nan
+    if np.ptp(np.concatenate([x, y])) == 0:
+        return 1.0
+    return float(mannwhitneyu(x, y, alternative="two-sided").pvalue)
+
+
+def deb_ranks(fitness: Sequence[float], feasible: Sequence[bool]) -> np.ndarray:
+    """Dense ranks (0 = best) of runs in Deb's order: feasible first, each group by fitness.
+
+    Ties share a rank, so Mann–Whitney on these ranks is Mann–Whitney on the ordering itself.
+    """
+    f = np.asarray(fitness, dtype=float)
+    infeasible = ~np.asarray(feasible, dtype=bool)
+    keys = np.rec.fromarrays([infeasible, np.nan_to_num(f, nan=np.inf)])
+    _, inverse = np.unique(keys, return_inverse=True)
+    return inverse.astype(float)
+
+
+def holm(pvalues: Sequence[float]) -> np.ndarray:
+    """Holm's step-down adjusted p-values (nan entries are left out of the family and kept nan).
+
+    With the m finite p-values sorted ``p_(1) <= ... <= p_(m)``, the adjusted value of the i-th is
+    ``max_{j <= i} min(1, (m - j + 1) p_(j))``; rejecting where it is ``< alpha`` is Holm's test.
+    """
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full(p.shape, math.nan)
+    idx = np.flatnonzero(~np.isnan(p))
+    m = len(idx)
+    if m == 0:
+        return out
+    order = idx[np.argsort(p[idx], kind="stable")]
+    scaled = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    out[order] = np.maximum.accumulate(scaled)
+    return out

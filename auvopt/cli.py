@@ -44,6 +44,11 @@ _positive_int = _int_at_least(1)
 _seed = _int_at_least(0)
 
 
+PLAN_EVALS = 40_000
+"""Default budget of ``auvopt plan`` (equivalent evaluations): the default planner's polish
+counts its NLP work (issue 17), and needs about 20,000 on the shipped scenes."""
+
+
 def _progress(total: int, desc: str):
     from tqdm import tqdm
 
@@ -55,6 +60,37 @@ def _budget(args):
     from auvopt.experiments.runner import Budget
 
     return Budget(n_evals=None, n_gen=args.gens) if args.gens else Budget(n_evals=args.evals)
+
+
+def _param_value(text: str):
+    """``--param`` value: a Python literal (number, True/False/None, quoted string, tuple), or
+    the text itself (``topology=ring``); ``true``/``false`` as booleans."""
+    import ast
+
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return ast.literal_eval(text.strip())
+    except (ValueError, SyntaxError):
+        return text.strip()
+
+
+def _params(items, names: list[str]) -> dict[str, dict]:
+    """``--param [ALGORITHM:]KEY=VALUE`` items -> ``{algorithm: {key: value}}``: without a
+    prefix, for every algorithm in ``names``."""
+    out: dict[str, dict] = {}
+    for item in items or []:
+        head, eq, value = item.partition("=")
+        if not eq or not head.strip():
+            raise BadInputError(f"--param {item!r}: expected KEY=VALUE or ALGORITHM:KEY=VALUE")
+        algo, colon, key = head.rpartition(":")
+        targets = [algo.strip()] if colon else names
+        for name in targets:
+            if name not in names:
+                raise BadInputError(f"--param {item!r}: {name!r} is not an algorithm of this run")
+            out.setdefault(name, {})[key.strip()] = _param_value(value)
+    return out
 
 
 def _budget_evals(budget, pop: int) -> int:
@@ -77,6 +113,8 @@ def cmd_plan(args) -> int:
             budget=budget,
             pop_size=args.pop,
             seed=args.seed,
+            params=_params(args.param, [args.algorithm]).get(args.algorithm),
+            n_waypoints=args.waypoints,
             on_generation=bar.update,
         )
     out_dir = Path(args.out)
@@ -187,6 +225,8 @@ def cmd_compare(args) -> int:
             budget=budget,
             pop_size=args.pop,
             seed=args.seed,
+            params=_params(args.param, names),
+            n_waypoints=args.waypoints,
             on_generation=bar.update,
         )
     paths, markdown = write_comparison(result, Path(args.out))
@@ -261,6 +301,21 @@ def _add_budget(p, default_evals=10_000):
     p.add_argument("--pop", type=_positive_int, default=40, help="swarm/population size (40)")
 
 
+def _add_param_waypoints(p, prefixed: bool):
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="[ALGORITHM:]KEY=VALUE" if prefixed else "KEY=VALUE",
+        help="algorithm parameter, checked like a constructor keyword (repeatable)"
+        + ("; without ALGORITHM: for every algorithm compared" if prefixed else ""),
+    )
+    p.add_argument(
+        "--waypoints",
+        type=_positive_int,
+        help="number of free waypoints n (default: the scenario's mission.waypoints)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from auvopt import __version__
     from auvopt.experiments.registry import ALGORITHMS, COMPARE_ALGORITHMS, DEFAULT_ALGORITHM
@@ -277,7 +332,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=list(ALGORITHMS),
         help=f"planner (default {DEFAULT_ALGORITHM})",
     )
-    _add_budget(p)
+    _add_budget(p, default_evals=PLAN_EVALS)
+    _add_param_waypoints(p, prefixed=False)
     p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")
@@ -298,6 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated (default {','.join(COMPARE_ALGORITHMS)})",
     )
     _add_budget(p)
+    _add_param_waypoints(p, prefixed=True)
     p.add_argument("--seed", type=_seed, default=1, help="run r uses seed SEED + r (1)")
     p.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
     p.set_defaults(func=cmd_compare)

@@ -133,7 +133,7 @@ def test_compare_small(tmp_path):
     assert rows["de"]["max_evals"] <= 1000 and rows["improved-spso"]["max_evals"] <= 1000
     runs = json.loads((tmp_path / "runs.json").read_text())
     assert [r["seed"] for r in runs["runs"]["de"]] == [1, 2]
-    assert "polished: mean F" in table
+    assert "post-hoc polish: mean F" in table
     for raw, pol in zip(runs["runs"]["de"], runs["polished"]["de"], strict=True):
         assert pol["F"] <= raw["fitness"]  # the polish never returns a worse path
     for name in ("convergence.png", "best_paths.png"):

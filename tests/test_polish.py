@@ -150,11 +150,12 @@ def test_polish_rejects_bad_input(problems):
 
 def test_hybrid_budget_result_and_seed_reproduce(problems):
     p = problems["space1"]
-    a = minimize(p, Hybrid(), ("n_evals", 2000), seed=3)
-    b = minimize(p, Hybrid(), ("n_evals", 2000), seed=3)
+    # the budget counts the NLP's work too (issue 17): 20,000 leaves the polish 10,000
+    a = minimize(p, Hybrid(), ("n_evals", 20000), seed=3)
+    b = minimize(p, Hybrid(), ("n_evals", 20000), seed=3)
     np.testing.assert_array_equal(a.X, b.X)
     assert a.F[0] == b.F[0]
-    assert a.algorithm.evaluator.n_eval <= 2000
+    assert a.algorithm.evaluator.n_eval <= 20000
     rep = p.report(a.X)
     assert rep.feasible and rep.F == pytest.approx(a.F[0], abs=0.0)
     assert a.F[0] <= a.algorithm.data["raw_F"]
@@ -188,9 +189,11 @@ def test_polish_keeps_waypoints_off_the_faces_of_the_space(problems):
 
 def test_hybrid_display_and_history_come_from_the_swarm(problems, capsys):
     p = problems["space1"]
-    res = minimize(p, Hybrid(), ("n_evals", 2000), seed=1, save_history=True, verbose=True)
+    res = minimize(p, Hybrid(), ("n_evals", 4000), seed=1, save_history=True, verbose=True)
     out = capsys.readouterr().out
     assert "mutations" in out and "c2" in out  # ImprovedSPSO's display columns
+    polish_line = next(line for line in out.splitlines() if line.startswith("polish:"))
+    assert f"{res.algorithm.data['polish_work']} equivalent evaluations" in polish_line
     n_gen = sum(1 for line in out.splitlines() if line.strip()[:1].isdigit())
     assert len(res.history) == n_gen >= 40  # one snapshot per swarm generation
     assert res.F[0] <= min(h.opt[0].F[0] for h in res.history)  # the polish never loses

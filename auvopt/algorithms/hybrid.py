@@ -13,6 +13,7 @@ returns it.  The polish is deterministic, so a run is reproducible from its seed
 from __future__ import annotations
 
 import copy
+import math
 import time
 
 import numpy as np
@@ -22,6 +23,7 @@ from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
 from auvopt.algorithms.base import BatchEvaluator
 from auvopt.algorithms.common import check_pymoo_kwargs, deb_rank
+from auvopt.planning.effort import WithinBudget
 from auvopt.planning.geometry import FEASIBILITY_TOL
 from auvopt.planning.polish import polish, polish_eval_cap
 from auvopt.planning.problem import AUVPathProblem
@@ -32,6 +34,10 @@ FIRST_PASS_TOL = 1e-6
 """IPOPT tolerance of the cheap first polish of every start."""
 REFINE_TOL = 1e-8
 """IPOPT tolerance of the refinement of the best first-pass result."""
+ITERATION_COST = 3
+"""Worst case assumed, per IPOPT iteration, of objective/constraint evaluations; each iteration
+also costs one gradient and one Hessian (:mod:`auvopt.planning.effort`); the IPOPT iteration
+limit of a polish under a budget is the work left over ``rounds`` times that."""
 
 
 def _default_inner(pop_size):
@@ -61,14 +67,26 @@ class Hybrid(Algorithm):
     **kwargs
         Only pymoo ``Algorithm`` keywords (``termination``, ``seed``, ``verbose``, ...).
 
-    Budget: with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget()``
-    evaluations, ``polish_budget() = (n_polish + line_starts + 1) * polish_eval_cap(polish_rounds)
-    + 1``, and the polish stage at most the rest, so the run never exceeds E exact evaluations.
-    With any other termination the global stage gets that termination and the polish's
-    evaluations come on top.  ``res.X``/``res.F`` are the returned path; ``res.algorithm.data``
-    holds ``raw_X``, ``raw_F`` (the global stage's best), ``candidates`` (the starts polished),
-    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each start, then of the
-    refinement), ``global_time_s`` and ``polish_time_s``.
+    polish_share
+        Share of an ``n_evals`` budget kept for the polish stage (default 0.5).
+
+    Budget, in equivalent evaluations (exact ones plus the NLP's, :mod:`auvopt.planning.effort`):
+    with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``
+    evaluations, ``polish_budget(E) = max(ceil(polish_share * E), exact_cap)`` with
+    ``exact_cap = (n_polish + line_starts + 1) * polish_eval_cap(polish_rounds) + 1``, and the
+    polish stage at most the rest: each polish call (the swarm's bests, then the line starts,
+    then the refinement) gets an IPOPT iteration limit that fits an equal share of the work left
+    (:data:`ITERATION_COST` per iteration); a call whose work would still overrun is discarded
+    (its result unused, as if the run had stopped before it) and retried with half the
+    iteration limit, down to none, when the stage ends; so the run never exceeds E.  With any
+    other termination the global stage gets that termination and the
+    polish's work comes on top.  ``evaluator.n_eval`` counts all the work.  ``res.X``/``res.F``
+    are the returned path; ``res.algorithm.data`` holds ``raw_X``, ``raw_F`` (the global
+    stage's best), ``candidates`` (the starts polished),
+    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept),
+    ``global_evals`` (the global stage's evaluations), ``polish_work`` (the polish calls'
+    equivalent evaluations; the final re-evaluation is one more), ``global_time_s`` and
+    ``polish_time_s``.
     """
 
     def __init__(
@@ -78,6 +96,7 @@ class Hybrid(Algorithm):
         n_polish: int = 1,
         line_starts: int = 2,
         polish_rounds: int = 3,
+        polish_share: float = 0.5,
         **kwargs,
     ):
         check_pymoo_kwargs(type(self).__name__, kwargs)
@@ -91,6 +110,10 @@ class Hybrid(Algorithm):
             raise ValueError(f"line_starts = {line_starts!r}: must be an integer >= 0")
         if not isinstance(polish_rounds, int) or polish_rounds < 1:
             raise ValueError(f"polish_rounds = {polish_rounds!r}: must be an integer >= 1")
+        if isinstance(polish_share, bool) or not (
+            isinstance(polish_share, (int, float)) and 0 < polish_share < 1
+        ):
+            raise ValueError(f"polish_share = {polish_share!r}: must be a number in (0, 1)")
         if kwargs.get("evaluator") is None:
             kwargs["evaluator"] = BatchEvaluator()
         super().__init__(**kwargs)
@@ -102,6 +125,8 @@ class Hybrid(Algorithm):
         self.n_polish = n_polish
         self.line_starts = line_starts
         self.polish_rounds = polish_rounds
+        self.polish_share = float(polish_share)
+        self.n_max_evals = None
         self.inner = None
         self._finished = False
 
@@ -115,12 +140,16 @@ class Hybrid(Algorithm):
             "n_polish": self.n_polish,
             "line_starts": self.line_starts,
             "polish_rounds": self.polish_rounds,
+            "polish_share": self.polish_share,
         }
 
-    def polish_budget(self) -> int:
-        """Most exact evaluations the polish stage can use (the final re-evaluation included)."""
+    def polish_budget(self, n_evals: int | None = None) -> int:
+        """Work kept for the polish stage of an ``n_evals`` budget (equivalent evaluations);
+        without ``n_evals``, the most exact evaluations it can use (final re-evaluation
+        included)."""
         n_calls = self.n_polish + self.line_starts + 1
-        return n_calls * polish_eval_cap(self.polish_rounds) + 1
+        exact = n_calls * polish_eval_cap(self.polish_rounds) + 1
+        return exact if n_evals is None else max(math.ceil(self.polish_share * n_evals), exact)
 
     def _setup(self, problem, **kwargs):
         if not isinstance(problem, AUVPathProblem):
@@ -131,14 +160,16 @@ class Hybrid(Algorithm):
             )
         term = self.termination
         if isinstance(term, MaximumFunctionCallTermination) and np.isfinite(term.n_max_evals):
-            n_inner = int(term.n_max_evals) - self.polish_budget()
+            self.n_max_evals = int(term.n_max_evals)
+            n_inner = self.n_max_evals - self.polish_budget(self.n_max_evals)
             if n_inner < 1:
                 raise ValueError(
                     f"n_evals = {term.n_max_evals}: the polish alone may need "
                     f"{self.polish_budget()}"
                 )
-            inner_term = MaximumFunctionCallTermination(n_inner)
+            inner_term = WithinBudget(n_inner)
         else:
+            self.n_max_evals = None
             inner_term = copy.deepcopy(term)
         self.inner = copy.deepcopy(self.algorithm)
         self.inner.setup(
@@ -192,29 +223,68 @@ class Hybrid(Algorithm):
         t_global = time.time() - self.start_time
         t0 = time.perf_counter()
         problem = self.problem
+        global_evals = int(self.evaluator.n_eval)
         cands = self._candidates()
         starts = np.concatenate([cands, line_starts(problem, self.line_starts)])
-        results = [
-            polish(problem, x, rounds=self.polish_rounds, tol=FIRST_PASS_TOL) for x in starts
-        ]
-        F = np.array([r.report.F for r in results])
-        V = np.array([r.report.V for r in results])
-        best = results[int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))]
-        refined = polish(problem, best.x, rounds=self.polish_rounds, tol=REFINE_TOL)
-        results.append(refined)
-        self.evaluator.n_eval += sum(r.n_evals for r in results)
-        off = Population.new(X=refined.x[None])
+        results = []
+        for i, x in enumerate(starts):
+            r = self._budgeted_polish(x, FIRST_PASS_TOL, len(starts) - i + 1)
+            if r is None:
+                break
+            results.append(r)
+        if results:
+            F = np.array([r.report.F for r in results])
+            V = np.array([r.report.V for r in results])
+            best = results[int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))]
+            refined = self._budgeted_polish(best.x, REFINE_TOL, 1)
+            if refined is not None:
+                results.append(refined)
+            final_x = (refined or best).x
+        else:
+            final_x = cands[0]
+        off = Population.new(X=final_x[None])
         self.evaluator.eval(problem, off, algorithm=self)
         self.pop, self.opt = off, off
         self.data.update(
             candidates=starts,
             raw_X=cands[0],
-            raw_F=float(results[0].input_report.F),
+            raw_F=float(self.inner.opt.get("F")[0, 0]),
             polish=results,
+            global_evals=global_evals,
+            polish_work=int(sum(r.work for r in results)),
             global_time_s=t_global,
             polish_time_s=time.perf_counter() - t0,
         )
+        if getattr(self.display, "verbose", False):
+            print(
+                f"polish: {len(results)} of {len(starts) + 1} NLP calls within the budget, "
+                f"{self.data['polish_work']} equivalent evaluations, "
+                f"F {self.data['raw_F']:.6g} -> {float(off.get('F')[0, 0]):.6g}, "
+                f"{self.data['polish_time_s']:.2f} s"
+            )
         self.n_iter += 1
+
+    def _budgeted_polish(self, x, tol, calls_left):
+        """Polish ``x`` within an equal share of the work left among ``calls_left`` calls
+        (counted in ``evaluator.n_eval``); None if it does not fit."""
+        n_var = self.problem.n_var
+        exact = polish_eval_cap(self.polish_rounds) + 1  # + the final re-evaluation
+        max_iter = 100
+        if self.n_max_evals is not None:
+            left = (self.n_max_evals - self.evaluator.n_eval) // calls_left - exact
+            per_iter = ITERATION_COST + (n_var + 1) + n_var * (n_var + 1) // 2
+            max_iter = min(max_iter, left // (self.polish_rounds * per_iter))
+            if max_iter < 1:
+                return None
+        while True:
+            r = polish(self.problem, x, rounds=self.polish_rounds, tol=tol, max_iter=int(max_iter))
+            if self.n_max_evals is None or r.work <= left + exact - 1:
+                break
+            max_iter //= 2  # overran (line searches, restoration): discard, retry shorter
+            if max_iter < 1:
+                return None
+        self.evaluator.n_eval += r.work
+        return r
 
     def _set_optimum(self):
         pass

@@ -17,10 +17,13 @@ from pymoo.algorithms.soo.nonconvex.pso import PSO as PymooPSO
 from pymoo.core.algorithm import Algorithm
 
 from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+from auvopt.experiments.ablations import LinePolish
 
 __all__ = [
+    "ABLATIONS",
     "ALGORITHMS",
     "COMPARE_ALGORITHMS",
+    "DEFAULTS",
     "DEFAULT_ALGORITHM",
     "PAPER_ALGORITHMS",
     "UnknownAlgorithmError",
@@ -36,8 +39,33 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "ga": GA,
     "de": DE,
     "cmaes": CMAES,
+    "improved-spso-paper": ImprovedSPSO.spec_defaults,
+    "line-polish": LinePolish,
 }
-"""Name -> pymoo Algorithm class; every one takes ``pop_size`` (CMA-ES as its population)."""
+"""Name -> pymoo Algorithm class (or factory); every one takes ``pop_size`` (CMA-ES as its
+population)."""
+
+DEFAULTS = {
+    "hybrid": "auvopt's: improved-spso's re-tuned defaults, then the polish (issue 8)",
+    "improved-spso": "re-tuned for issue 3 (ImprovedSPSOParams; SPEC values in SPEC_DEFAULTS)",
+    "improved-spso-paper": "the paper's, SPEC §5 (ImprovedSPSO.spec_defaults())",
+    "spso2011": "the paper's, SPEC §5 (Clerc's SPSO2011: w = 1/(2 ln 2), c = 0.5 + ln 2, K = 3)",
+    "pso": "the paper's, SPEC §5 (w 0.9 -> 0.4, c1 = c2 = 2, |v| <= 0.2 range)",
+    "pymoo-pso": "pymoo 0.6's",
+    "ga": "pymoo 0.6's",
+    "de": "pymoo 0.6's",
+    "cmaes": "pymoo 0.6's (the cma package's)",
+    "line-polish": "ablation: the polish of 3 straight-line starts, no swarm",
+}
+"""Where each planner's default parameters come from (for tables and notebooks)."""
+
+ABLATIONS = {
+    "line+polish (no swarm)": "line-polish",
+    "swarm only": "improved-spso",
+    "swarm+polish": "hybrid",
+}
+"""Ablation rows of Hybrid: label -> registry name.  Adding a row (e.g. "roadmap only",
+issue 12) is one entry here and its planner in :data:`ALGORITHMS`."""
 
 DEFAULT_ALGORITHM = "hybrid"
 """The best planner the project has (issue 8): ImprovedSPSO, then a CasADi/IPOPT polish."""
@@ -45,10 +73,17 @@ DEFAULT_ALGORITHM = "hybrid"
 PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de", "cmaes")
 """The paper's three swarms and pymoo's baselines."""
 
-COMPARE_ALGORITHMS = ("hybrid", *PAPER_ALGORITHMS)
-"""What ``auvopt compare`` runs by default: the paper's set and auvopt's default planner."""
+COMPARE_ALGORITHMS = (
+    "hybrid",
+    *PAPER_ALGORITHMS,
+    *(n for n in ABLATIONS.values() if n not in ("hybrid", *PAPER_ALGORITHMS)),
+)
+"""What ``auvopt compare`` runs by default: the paper's set, auvopt's default planner and the
+ablation rows."""
 
 _PYMOO_KEYS = {"pop_size"}
+_SIGNATURE = {"improved-spso-paper": ImprovedSPSO}
+"""Factories whose keywords are those of a class."""
 
 
 class UnknownAlgorithmError(ValueError):
@@ -57,7 +92,7 @@ class UnknownAlgorithmError(ValueError):
 
 def algorithm_keywords(name: str) -> set[str]:
     """The keywords ``make_algorithm(name, ...)`` accepts."""
-    cls = _lookup(name)
+    cls = _SIGNATURE.get(name) or _lookup(name)
     sig = inspect.signature(cls.__init__)
     return {
         p.name

@@ -20,11 +20,14 @@ import numpy as np
 import pymoo
 from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
+from pymoo.termination import get_termination
 
 import auvopt
+from auvopt.algorithms.hybrid import Hybrid
 from auvopt.experiments.output import json_safe
 from auvopt.experiments.registry import COMPARE_ALGORITHMS, DEFAULT_ALGORITHM, make_algorithm
 from auvopt.planning import kernel
+from auvopt.planning.effort import WithinBudget
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
 from auvopt.planning.scenario import Scenario, load_scenario
@@ -53,6 +56,13 @@ class Budget:
     @property
     def termination(self) -> tuple[str, int]:
         return ("n_evals", self.n_evals) if self.n_evals is not None else ("n_gen", self.n_gen)
+
+    def pymoo_termination(self):
+        """The pymoo termination: an evaluation budget stops before a generation that would
+        overrun it (:class:`~auvopt.planning.effort.WithinBudget`)."""
+        if self.n_evals is not None:
+            return WithinBudget(self.n_evals)
+        return get_termination("n_gen", self.n_gen)
 
 
 @dataclass(frozen=True)
@@ -144,15 +154,19 @@ def plan(
     pop_size: int = 40,
     seed: int = 1,
     params: dict | None = None,
+    n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
     """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
 
     The penalty form of the problem is optimised; ``params`` are the algorithm's keywords;
-    ``on_generation(new_evals)`` is called after every generation (progress bars).
+    ``n_waypoints`` overrides the scenario's waypoint count; ``on_generation(new_evals)`` is
+    called after every generation (progress bars).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if n_waypoints is not None:
+        scenario = AUVPathProblem(scenario, n_waypoints=n_waypoints).scenario
     budget = budget or Budget()
     params = dict(params or {})
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -162,7 +176,8 @@ def plan(
     kernel.warm_up()
     history = _History(on_generation)
     t0 = history.t0 = time.perf_counter()
-    res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)
+    term = budget.pymoo_termination()
+    res = minimize(problem, algo, term, seed=seed, callback=history, verbose=False)
     elapsed = time.perf_counter() - t0
     X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
     x = X[int(np.argmin(problem.fitness(X)))]
@@ -203,7 +218,8 @@ class CompareResult:
     budget: Budget
     pop_size: int
     polished: dict[str, list[PolishResult]] = field(default_factory=dict)
-    """The polish of every run's result, by algorithm (not for ``hybrid``)."""
+    """The post-hoc polish of every run's result, outside the budget, by algorithm (not for
+    ``hybrid`` and ``line-polish``, whose results are polished already)."""
 
     def best(self) -> PlanResult:
         """The overall best run (lowest fitness; feasible first)."""
@@ -220,19 +236,28 @@ def compare(
     pop_size: int = 40,
     seed: int = 1,
     polish_results: bool = True,
+    params: dict | None = None,
+    n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> CompareResult:
     """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r.
 
     ``polish_results``: also polish every run's result (:func:`auvopt.polish`), so that the raw and
     polished results stand side by side (the gain of the polish and of the swarm, issue 8).
+    ``params[name]``: keywords of algorithm ``name``; ``n_waypoints`` as in :func:`plan`.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if n_waypoints is not None:
+        scenario = AUVPathProblem(scenario, n_waypoints=n_waypoints).scenario
+    params = dict(params or {})
+    for name in params:
+        if name not in algorithms:
+            raise ValueError(f"params: {name!r} is not one of the algorithms compared")
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise ValueError(f"runs = {runs!r}: must be an integer >= 1")
     for name in algorithms:
-        make_algorithm(name, pop_size=pop_size)  # fail on a bad name before any run
+        make_algorithm(name, pop_size=pop_size, **params.get(name, {}))  # fail before any run
     budget = budget or Budget()
     seeds = [seed + r for r in range(runs)]
     results = {
@@ -243,6 +268,7 @@ def compare(
                 budget=budget,
                 pop_size=pop_size,
                 seed=s,
+                params=params.get(name),
                 on_generation=on_generation,
             )
             for s in seeds
@@ -255,6 +281,6 @@ def compare(
         polished = {
             name: [polish(problem, r.x) for r in rs]
             for name, rs in results.items()
-            if name != "hybrid"  # its result is polished already
+            if not isinstance(make_algorithm(name), Hybrid)  # polished already
         }
     return CompareResult(scenario, results, seeds, budget, pop_size, polished)

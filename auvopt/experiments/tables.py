@@ -216,9 +216,9 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
         "Fisher p (Holm), feasibility",
         "MW p (Holm) (A12), feasible runs",
         "MW p (Holm) (A12), all runs, infeasible last",
-        "polished: feasible",
-        "polished: mean F",
-        "polished: best F",
+        "post-hoc polish: feasible",
+        "post-hoc polish: mean F",
+        "post-hoc polish: best F",
     ]
     lines = [f"**{title}**", ""] if title else []
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -260,7 +260,8 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
         "n feasible runs of each side only; 'all runs' ranks every run in Deb's order "
         "(feasible by fitness, then infeasible by penalty fitness). Work: exact evaluations "
         "plus the NLP's evaluations at the exchange rate of docs/guide/comparisons.md. "
-        "Targets: best-so-far fitness within 5 % / 1 % of the scenario's best-known.",
+        "Targets: best-so-far fitness within 5 % / 1 % of the scenario's best-known. "
+        "Post-hoc polish: every run's result polished afterwards, outside the budget.",
     ]
     return "\n".join(lines) + "\n"
 

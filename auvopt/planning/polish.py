@@ -46,11 +46,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
+from auvopt.planning.effort import NLP_COUNTERS, nlp_equivalent_evals
 from auvopt.planning.geometry import FEASIBILITY_TOL, box_inside_length, segment_box_closest
 from auvopt.planning.problem import AUVPathProblem, PathReport
 
@@ -86,6 +87,19 @@ class PolishResult:
     """Wall time of the call (s), NLP construction included when it was not cached."""
     input_report: PathReport
     """The exact report of the input path."""
+    nlp_calls: dict = field(default_factory=dict)
+    """IPOPT's call counters summed over all NLP solves (keys
+    :data:`~auvopt.planning.effort.NLP_COUNTERS`)."""
+
+    @property
+    def nlp_evals(self) -> int:
+        """The NLP's work in equivalent exact evaluations (:mod:`auvopt.planning.effort`)."""
+        return nlp_equivalent_evals(self.nlp_calls, len(self.x))
+
+    @property
+    def work(self) -> int:
+        """All the call's work in equivalent exact evaluations: ``n_evals + nlp_evals``."""
+        return self.n_evals + self.nlp_evals
 
 
 def polish_eval_cap(rounds: int = 3) -> int:
@@ -491,6 +505,7 @@ def polish(
     best_x, best_F, best_V = x0, input_report.F, input_report.V
     current = x_in
     status, iterations, done = "not solved", 0, 0
+    calls = dict.fromkeys(NLP_COUNTERS, 0)
     for _ in range(rounds):
         params = _parameters(problem, current, nlp, obstacle_slack)
         sol = nlp.solver(x0=current, p=params, lbx=xl, ubx=xu, lbg=nlp.lbg, ubg=nlp.ubg)
@@ -499,6 +514,8 @@ def polish(
         if status in _INTERRUPTED:  # CasADi turns a Ctrl-C inside IPOPT into a failed solve
             raise KeyboardInterrupt
         iterations += int(stats.get("iter_count", 0))
+        for key in NLP_COUNTERS:
+            calls[key] += int(stats.get(key, 0))
         done += 1
         cand = np.clip(np.asarray(sol["x"], dtype=float).reshape(-1), xl, xu)
         if not np.all(np.isfinite(cand)):
@@ -538,4 +555,5 @@ def polish(
         rounds=done,
         time_s=time.perf_counter() - t0,
         input_report=input_report,
+        nlp_calls=calls,
     )

@@ -17,7 +17,7 @@ One class, three forms:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +82,9 @@ class AUVPathProblem(Problem):
         Multi form only: add a third objective, minus the clearance (m).
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
+    n_waypoints
+        Number n of free waypoints, overriding the scenario's ``mission.waypoints`` (SPEC §3);
+        :attr:`scenario` is then the scenario with that count.
 
     The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
     """
@@ -93,9 +96,14 @@ class AUVPathProblem(Problem):
         weights: tuple[float, float, float] = (1.0, 0.1, 100.0),
         clearance: bool = False,
         backend: str = "numba",
+        n_waypoints: int | None = None,
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
+        if n_waypoints is not None:
+            if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, int) or n_waypoints < 1:
+                raise ValueError(f"n_waypoints = {n_waypoints!r}: must be an integer >= 1")
+            scenario = replace(scenario, n_waypoints=n_waypoints, toml_text="")
         if form not in FORMS:
             raise ValueError(f"form = {form!r}: unknown problem form (known: {', '.join(FORMS)})")
         if backend not in BACKENDS:

@@ -1,0 +1,81 @@
+"""One budget for everyone (issue 17): the NLP's work in equivalent evaluations, and every
+planner stops within its evaluation budget."""
+
+import numpy as np
+import pytest
+from pymoo.optimize import minimize
+
+from auvopt import AUVPathProblem, Hybrid, load_scenario, polish
+from auvopt.algorithms.hybrid import line_starts
+from auvopt.experiments.registry import make_algorithm
+from auvopt.experiments.runner import Budget, plan
+from auvopt.planning.effort import NLP_COUNTERS, WithinBudget, nlp_equivalent_evals
+
+
+def test_exchange_rate_hand_worked():
+    calls = dict(zip(NLP_COUNTERS, (10, 9, 4, 4, 3), strict=True))
+    # n_var = 6: 10 points + 7 per gradient x 4 + 21 per Hessian x 3
+    assert nlp_equivalent_evals(calls, 6) == 10 + 28 + 63
+    assert nlp_equivalent_evals({}, 6) == 0
+    with pytest.raises(ValueError, match="n_var"):
+        nlp_equivalent_evals(calls, 0)
+    with pytest.raises(ValueError, match="n_call_nlp_f"):
+        nlp_equivalent_evals({"n_call_nlp_f": -1}, 3)
+
+
+def test_polish_reports_its_nlp_work():
+    p = AUVPathProblem(load_scenario("space1"))
+    r = polish(p, line_starts(p, 1)[0])
+    c = r.nlp_calls
+    assert set(c) == set(NLP_COUNTERS) and c["n_call_nlp_hess_l"] >= r.nlp_iterations > 0
+    n = p.n_var
+    expected = (
+        max(c["n_call_nlp_f"], c["n_call_nlp_g"])
+        + (n + 1) * max(c["n_call_nlp_grad_f"], c["n_call_nlp_jac_g"])
+        + n * (n + 1) // 2 * c["n_call_nlp_hess_l"]
+    )
+    assert r.nlp_evals == expected and r.work == r.n_evals + expected
+    assert r.work > 100 * r.n_evals  # the NLP's work dwarfs its exact checks
+
+
+@pytest.mark.parametrize("name", ["cmaes", "ga", "de", "pymoo-pso", "pso", "improved-spso"])
+def test_every_planner_stops_within_its_budget(name):
+    r = plan("space1", name, budget=Budget(1010), seed=2)
+    assert r.history_evals[-1] <= 1010
+    # and uses it: stops only when one more generation would overrun
+    step = r.history_evals[-1] - r.history_evals[-2]
+    assert r.history_evals[-1] + step > 1010
+
+
+def test_pymoo_cmaes_overruns_without_the_cap():
+    p = AUVPathProblem(load_scenario("space1"))
+    raw = minimize(p, make_algorithm("cmaes"), ("n_evals", 1010), seed=2)
+    capped = minimize(p, make_algorithm("cmaes"), WithinBudget(1010), seed=2)
+    assert raw.algorithm.evaluator.n_eval > 1010 >= capped.algorithm.evaluator.n_eval
+
+
+@pytest.mark.parametrize("budget", [3000, 30000])
+def test_hybrid_counts_the_polish_work_within_the_budget(budget):
+    p = AUVPathProblem(load_scenario("space1"))
+    res = minimize(p, Hybrid(), ("n_evals", budget), seed=1)
+    algo = res.algorithm
+    work = sum(r.work for r in algo.data["polish"])
+    assert algo.data["polish_work"] == work
+    assert algo.evaluator.n_eval <= budget
+    # the swarm had half the budget; the polish's NLP work is in the count
+    assert algo.inner.termination.n_max_evals == budget - budget // 2
+    assert algo.data["global_evals"] <= budget // 2
+    assert algo.evaluator.n_eval == algo.data["global_evals"] + work + 1
+    if budget == 3000:  # 1,500 shared by 4 calls: under one IPOPT iteration (139) a round each
+        assert algo.data["polish"] == [] and res.X.tolist() == algo.data["raw_X"].tolist()
+    else:
+        assert work > sum(r.n_evals for r in algo.data["polish"]) > 0
+    rep = p.report(res.X)
+    assert rep.F == pytest.approx(res.F[0], abs=0.0)
+
+
+def test_hybrid_rejects_a_bad_polish_share():
+    for bad in (0, 1, 1.5, True, "half"):
+        with pytest.raises(ValueError, match="polish_share"):
+            Hybrid(polish_share=bad)
+    assert np.isclose(Hybrid(polish_share=0.25).polish_share, 0.25)

@@ -35,6 +35,21 @@ _EXPORTS = {
     "SPSO2011": "auvopt.algorithms",
     "TrackingReport": "auvopt.sim",
     "TrackingSettings": "auvopt.sim",
+    # the scriptable experiments API (issue 17)
+    "Budget": "auvopt.experiments.runner",
+    "compare": "auvopt.experiments.runner",
+    "CompareResult": "auvopt.experiments.runner",
+    "plan": "auvopt.experiments.runner",
+    "PlanResult": "auvopt.experiments.runner",
+    "study": "auvopt.experiments.study",
+    "Setting": "auvopt.experiments.study",
+    "StudyResult": "auvopt.experiments.study",
+    "summary_rows": "auvopt.experiments.tables",
+    "markdown_table": "auvopt.experiments.tables",
+    "write_comparison": "auvopt.experiments.compare_report",
+    "paths_figure": "auvopt.experiments.plan_figures",
+    "convergence_figure": "auvopt.experiments.plan_figures",
+    "tracking_figures": "auvopt.experiments.figures",
 }
 
 __all__ = [
@@ -56,6 +71,20 @@ __all__ = [
     "SPSO2011",
     "TrackingReport",
     "TrackingSettings",
+    "Budget",
+    "compare",
+    "CompareResult",
+    "plan",
+    "PlanResult",
+    "study",
+    "Setting",
+    "StudyResult",
+    "summary_rows",
+    "markdown_table",
+    "write_comparison",
+    "paths_figure",
+    "convergence_figure",
+    "tracking_figures",
     "__version__",
 ]
 
@@ -75,6 +104,12 @@ def __dir__():
 
 if TYPE_CHECKING:
     from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+    from auvopt.experiments.compare_report import write_comparison
+    from auvopt.experiments.figures import tracking_figures
+    from auvopt.experiments.plan_figures import convergence_figure, paths_figure
+    from auvopt.experiments.runner import Budget, CompareResult, PlanResult, compare, plan
+    from auvopt.experiments.study import Setting, StudyResult, study
+    from auvopt.experiments.tables import markdown_table, summary_rows
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario

@@ -31,7 +31,9 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
     budget = result.budget.termination
     title = (
         f"{sc.name}: {len(result.seeds)} runs per algorithm (seeds {result.seeds[0]}–"
-        f"{result.seeds[-1]}), {budget[1]} {budget[0][2:]}, population {result.pop_size}"
+        f"{result.seeds[-1]}), {budget[1]} "
+        f"{'equivalent evaluations' if budget[0] == 'n_evals' else 'generations'}, "
+        f"population {result.pop_size}"
     )
     markdown = markdown_table(rows, title)
     best = result.best()

@@ -199,6 +199,11 @@ def _p(p, a):
     return "—" if p is None or math.isnan(p) else f"{_fmt(p, 2)} ({_fmt(a, 2)})"
 
 
+def _to(r, tag):
+    e, t = r[f"median_evals_to_{tag}"], r[f"median_time_to_{tag}_s"]
+    return "—" if math.isnan(e) else f"{_fmt(e, 6)} ({_fmt(t, 2)})"
+
+
 def markdown_table(rows: Sequence[dict], title: str = "") -> str:
     """The rows as a GitHub Markdown table, with a legend saying what each column rests on."""
     head = [
@@ -212,7 +217,7 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
         "mean time (s)",
         "mean / max work (evals)",
         "reached 5 % / 1 %",
-        "median evals to 5 % / 1 %",
+        "median evals (s) to 5 % / 1 %",
         "Fisher p (Holm), feasibility",
         "MW p (Holm) (A12), feasible runs",
         "MW p (Holm) (A12), all runs, infeasible last",
@@ -240,7 +245,7 @@ def markdown_table(rows: Sequence[dict], title: str = "") -> str:
             _fmt(r["mean_time_s"], 3),
             f"{_fmt(r['mean_evals'], 6)} / {_fmt(r['max_evals'], 6)}",
             reached,
-            f"{_fmt(r['median_evals_to_5pct'], 6)} / {_fmt(r['median_evals_to_1pct'], 6)}",
+            f"{_to(r, '5pct')} / {_to(r, '1pct')}",
             _fmt(r["p_feasibility_holm"], 2),
             _p(r["p_feasible_fitness_holm"], r["a12_feasible"]),
             _p(r["p_all_ranked_holm"], r["a12_all"]),

@@ -237,12 +237,23 @@ def cmd_compare(args) -> int:
 
 # --- bench -------------------------------------------------------------------------------------
 def cmd_bench(args) -> int:
+    from auvopt.benchmarks.headlines import load_results, write_headlines
     from auvopt.benchmarks.suite import run_suite
 
-    out_dir = Path(args.out)
-    results = run_suite(args.quick, out_dir, log=lambda m: print(m, file=sys.stderr))
-    print((out_dir / "report.md").read_text(encoding="utf-8"))
-    print(f"wrote {out_dir / 'report.md'} ({results['elapsed_s']:.0f} s)")
+    if args.from_results and not args.headlines:
+        raise BadInputError("--from-results: only with --headlines FILE")
+    if args.headlines and not Path(args.headlines).is_file():
+        raise BadInputError(f"--headlines {args.headlines}: no such file")
+    if args.from_results:
+        results = load_results(args.from_results)
+    else:
+        out_dir = Path(args.out)
+        results = run_suite(args.quick, out_dir, log=lambda m: print(m, file=sys.stderr))
+        print((out_dir / "report.md").read_text(encoding="utf-8"))
+        print(f"wrote {out_dir / 'report.md'} ({results['elapsed_s']:.0f} s)")
+    if args.headlines:
+        write_headlines(args.headlines, results)
+        print(f"wrote the headlines into {args.headlines}")
     return EXIT_OK
 
 
@@ -400,6 +411,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="the benchmark suite, ratios against peers (issue 7)")
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
+    p.add_argument(
+        "--headlines",
+        metavar="FILE",
+        help="write the headline block between <!-- headlines:start/end --> in FILE (README.md)",
+    )
+    p.add_argument(
+        "--from-results",
+        metavar="JSON",
+        help="with --headlines: take the numbers from a saved results.json instead of running",
+    )
     p.set_defaults(func=cmd_bench)
     return ap
 

@@ -7,6 +7,7 @@ import sys
 
 from auvopt.benchmarks.best_known import BEST_KNOWN_FILE
 from auvopt.benchmarks.growth import fit_exponent
+from auvopt.benchmarks.headlines import headlines_markdown
 
 
 def test_fit_exponent_hand_worked():
@@ -31,6 +32,8 @@ def test_bench_quick_report_structure(tmp_path):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     res = json.loads((tmp_path / "results.json").read_text())
+    # the headlines (README block) are the report's own text, from the same run
+    assert headlines_markdown(res) in report
     assert set(res) >= {"machine", "evaluate", "simulation", "quality", "growth", "budget"}
     q = res["quality"]["scenarios"]
     names = {row["algorithm"] for row in q["space1"]["rows"]}
@@ -39,6 +42,8 @@ def test_bench_quick_report_structure(tmp_path):
         assert row["runs"] == 2 and 0 <= row["feasible"] <= 2
         assert row["best_fitness"] <= row["median_fitness"]
         assert row["best_fitness"] <= row["mean_fitness"]
+        assert row["max_evals"] <= res["quality"]["n_evals"]  # every planner within its budget
+    assert {"line-polish", "improved-spso-paper"} <= names  # ablation and paper rows
     assert res["evaluate"]["headline"]["speedup"] > 0
     for key in ("obstacles", "waypoints", "swarm"):
         s = res["growth"][key]

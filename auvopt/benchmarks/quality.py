@@ -16,8 +16,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from auvopt.algorithms.hybrid import Hybrid, line_starts
-from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
+from auvopt.algorithms.hybrid import line_starts
 from auvopt.benchmarks.best_known import best_known, update_best_known
 from auvopt.experiments.registry import ALGORITHMS
 from auvopt.experiments.runner import Budget, plan
@@ -30,9 +29,10 @@ __all__ = ["run"]
 
 REFERENCE = "pymoo-pso"
 
-VARIANTS = {"improved-spso (SPEC defaults)": ("improved-spso", SPEC_DEFAULTS)}
-"""Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as SPEC §5 had it before the
-issue-3 re-tuning (see :data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`)."""
+VARIANTS: dict[str, tuple[str, dict]] = {}
+"""Extra rows: a label -> (algorithm, parameters).  The SPEC §5 ImprovedSPSO and the
+"line+polish (no swarm)" ablation are registry planners now (``improved-spso-paper``,
+``line-polish``), so they run within the same budget as every other row (issue 17)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):
@@ -94,14 +94,6 @@ def run(
                 runs.append((r.x, r.report, r.time_s))
                 curve.append((r.history_evals, r.history))
             raw[label], curves[label] = runs, curve
-        # the hybrid's deterministic line starts polished alone: what the swarm adds to it
-        starts = line_starts(problem, Hybrid().line_starts)
-        t0 = time.perf_counter()
-        pol = min(
-            (polish(problem, x) for x in starts), key=lambda r: (not r.report.feasible, r.report.F)
-        )
-        t_line = time.perf_counter() - t0
-        raw["line+polish (no swarm)"] = [(pol.x, pol.report, t_line)] * len(seeds)
         ps = [_pyswarms_run(problem, pop_size, n_evals, s) for s in seeds]
         if all(p is not None for p in ps):
             raw["pyswarms-gbest"] = [(x, problem.report(x), t) for x, t in ps]
@@ -109,7 +101,7 @@ def run(
         ref_time = np.mean([t for *_, t in raw[REFERENCE]]) if REFERENCE in raw else np.nan
         polished_all = {}
         for algo, runs in raw.items():
-            polished = algo == "hybrid" or algo.startswith("line+polish")
+            polished = VARIANTS.get(algo, (algo,))[0] in ("hybrid", "line-polish")
             pol = None if polished else [polish(problem, x) for x, _, _ in runs]
             polished_all[algo] = pol
             rows.append(_row(algo, runs, pol, ref_time, curves.get(algo), problem.weights[2]))
@@ -164,6 +156,10 @@ def _row(algo, runs, polished, ref_time, curves=None, w3=100.0):
     if curves:
         n_evals = max(e[-1] for e, _ in curves)
         row["f_at_half_budget"], row["evals_to_feasible"] = _convergence(curves, n_evals, w3)
+    row["mean_evals"] = row["max_evals"] = np.nan
+    if curves:  # the work in equivalent evaluations (auvopt.planning.effort)
+        row["mean_evals"] = float(np.mean([e[-1] for e, _ in curves]))
+        row["max_evals"] = float(np.max([e[-1] for e, _ in curves]))
     row["polished_feasible"] = None
     if polished:
         row["polished_feasible"] = sum(p.report.feasible for p in polished)
@@ -176,9 +172,9 @@ def format_table(result: dict, name: str) -> str:
     sc = result["scenarios"][name]
     head = (
         "| algorithm | feasible | mean F | median F | best F | mean L (m) | mean time (s) "
-        "| time / pymoo-pso | gap to best-known | F at half budget | evals to 1st feasible "
-        "| polished: feasible | polished mean F | polished gap |\n"
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"
+        "| mean work (evals) | time / pymoo-pso | gap to best-known | F at half budget "
+        "| evals to 1st feasible | polished: feasible | polished mean F | polished gap |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"
     )
     lines = [head]
     for r in sc["rows"]:
@@ -186,7 +182,8 @@ def format_table(result: dict, name: str) -> str:
         lines.append(
             f"| {r['algorithm']} | {r['feasible']}/{r['runs']} | {r['mean_fitness']:.4g} "
             f"| {r['median_fitness']:.4g} | {r['best_fitness']:.4g} | {r['mean_length_m']:.1f} "
-            f"| {r['mean_time_s']:.3f} | {r['time_vs_pymoo_pso']:.2f} "
+            f"| {r['mean_time_s']:.3f} | {r.get('mean_evals', float('nan')):.0f} "
+            f"| {r['time_vs_pymoo_pso']:.2f} "
             f"| {r['gap_mean_pct']:+.2f}% | {r['f_at_half_budget']:.4g} "
             f"| {r['evals_to_feasible']:.0f} "
             + (

@@ -26,6 +26,7 @@ import pymoo
 
 import auvopt
 from auvopt.benchmarks import budget, evaluate, growth, quality, simulation
+from auvopt.benchmarks.headlines import headlines_markdown
 from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["machine_info", "run_suite"]
@@ -120,26 +121,17 @@ def report_markdown(r: dict) -> str:
         "",
         "## Headline ratios",
         "",
-        f"- `_evaluate` on space1, batch 40: **{ev['headline']['speedup']:.1f}×** the plain numpy "
-        f"implementation ({ev['headline']['kernel_paths_s']:,.0f} vs "
-        f"{ev['headline']['numpy_paths_s']:,.0f} paths/s).",
-        f"- Closed-loop simulation: **{sim['real_time_factor']:,.0f}×** faster than real time, "
-        f"**{sim['speedup_vs_solve_ivp']:.1f}×** as fast as `scipy.integrate.solve_ivp` (RK45) on "
-        "the same loop.",
+        "(The README's headline block is this text: `auvopt bench --headlines README.md`.)",
+        "",
+        headlines_markdown(r),
     ]
     for name, sc in q["scenarios"].items():
         rows = {row["algorithm"]: row for row in sc["rows"]}
-        best = min(sc["rows"], key=lambda row: row["mean_fitness"])
-        parts = [
-            f"best mean fitness: **{best['algorithm']}** ({best['mean_fitness']:.4f}, "
-            f"{best['gap_mean_pct']:+.2f}% to best-known)"
-        ]
         if "improved-spso" in rows:
-            parts.append(
-                f"improved-spso whole run {rows['improved-spso']['time_vs_pymoo_pso']:.2f}× "
-                "the time of pymoo's PSO"
+            lines.append(
+                f"- {name}: improved-spso whole run "
+                f"{rows['improved-spso']['time_vs_pymoo_pso']:.2f}× the time of pymoo's PSO."
             )
-        lines.append(f"- {name}: " + "; ".join(parts) + ".")
     lines += [
         "",
         "## 1. Quality at equal budget",

@@ -1,0 +1,122 @@
+"""Headlines from one run (issue 17): the README block is written from the same results as the
+report, between its markers, and nothing else in the file changes."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from auvopt.benchmarks.headlines import END, START, headlines_markdown, write_headlines
+
+
+def _results():
+    row = dict(runs=8, mean_fitness=1.05, median_fitness=1.05, best_fitness=1.04,
+               mean_length_m=700.0, mean_time_s=0.3, time_vs_pymoo_pso=0.5, gap_mean_pct=1.0,
+               f_at_half_budget=2.0, evals_to_feasible=500.0, polished_mean_fitness=None,
+               polished_feasible=None)  # fmt: skip
+    rows = [
+        {**row, "algorithm": "hybrid", "feasible": 8, "mean_fitness": 1.0433, "gap_mean_pct": 0.98},
+        {**row, "algorithm": "improved-spso", "feasible": 7, "mean_fitness": 14.35},
+        {**row, "algorithm": "de", "feasible": 8, "mean_fitness": 1.105},
+    ]
+    point = dict(runs=12, rate_low=0.1, rate_high=0.9, median_fitness=1.2)
+    return {
+        "machine": dict(
+            date="2026-12-15",
+            machine="m",
+            processor="p",
+            python="3",
+            numpy="2",
+            pymoo="0.6",
+            casadi="3",
+            auvopt="0",
+        ),  # fmt: skip
+        "quick": False,
+        "elapsed_s": 10.0,
+        "evaluate": {
+            "headline": dict(
+                case="space1, batch 40",
+                kernel_paths_s=1_234_567.0,
+                numpy_paths_s=98_765.0,
+                speedup=12.5,
+            ),  # fmt: skip
+            "batch": [],
+            "obstacles": [],
+            "waypoints": [],
+        },
+        "simulation": dict(
+            real_time_factor=34_000.0, simulated_time_s=442.0, speedup_vs_solve_ivp=2.0
+        ),  # fmt: skip
+        "quality": {
+            "n_evals": 10_000,
+            "seeds": list(range(1, 9)),
+            "pop_size": 40,
+            "scenarios": {"space1": {"best_known": 1.033, "rows": rows}},
+        },  # fmt: skip
+        "budget": {
+            "scenario": "space2",
+            "pop_size": 40,
+            "seeds": list(range(1, 13)),
+            "curves": {
+                "pso": [
+                    {**point, "n_evals": 2500, "feasible": 7},
+                    {**point, "n_evals": 10000, "feasible": 9},
+                ],
+                "improved-spso": [
+                    {**point, "n_evals": 2500, "feasible": 1},
+                    {**point, "n_evals": 10000, "feasible": 11},
+                ],
+            },  # fmt: skip
+        },
+    }
+
+
+def test_headlines_hand_worked():
+    text = headlines_markdown(_results())
+    assert "**1,234,567 paths/s** on space1, batch 40, **12.5×**" in text
+    assert "(98,765 paths/s)" in text and "**34,000×**" in text and "**2.0×**" in text
+    # most feasible first, then lowest mean: hybrid and de both 8/8, hybrid's mean is lower
+    assert "space1: most feasible, then lowest mean: **hybrid** 8/8, 1.043 (+0.98%)" in text
+    # a gap is only quoted when every run was feasible
+    assert "improved-spso 7/8, 14.35." in text
+    # the budget summary names the leader at each budget, plain PSO included
+    assert "2,500: pso (7/12); 10,000: improved-spso (11/12)" in text
+
+
+def test_write_headlines_replaces_only_the_block(tmp_path):
+    r = _results()
+    readme = tmp_path / "README.md"
+    before, after = "# auvopt\n\nintro\n\n", "\n\n## More\n\ntext\n"
+    readme.write_text(f"{before}{START}\nold 8.4x numbers\n{END}{after}")
+    block = write_headlines(readme, r)
+    text = readme.read_text()
+    assert text == f"{before}{START}\n{block}\n{END}{after}"
+    assert "old 8.4x" not in text
+    again = write_headlines(readme, r)  # idempotent
+    assert readme.read_text() == text and again == block
+
+
+@pytest.mark.parametrize(
+    "body", ["no markers", f"{END}\n{START}", f"{START}\n{START}\n{END}", f"{START} only"]
+)
+def test_write_headlines_needs_one_pair_of_markers(tmp_path, body):
+    readme = tmp_path / "README.md"
+    readme.write_text(body)
+    with pytest.raises(ValueError, match="README.md"):
+        write_headlines(readme, _results())
+    assert readme.read_text() == body  # untouched
+    assert [p.name for p in tmp_path.iterdir()] == ["README.md"]  # no temporary left
+
+
+def test_cli_headlines_from_saved_results(tmp_path):
+    results = tmp_path / "results.json"
+    results.write_text(json.dumps(_results()))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"x\n{START}\n{END}\ny\n")
+    cmd = [sys.executable, "-m", "auvopt", "bench", "--headlines", str(readme)]
+    r = subprocess.run([*cmd, "--from-results", str(results)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert headlines_markdown(_results()) in readme.read_text()
+    bad = subprocess.run([*cmd, "--from-results", str(readme)], capture_output=True, text=True)
+    assert bad.returncode == 2 and "README.md" in bad.stderr and "Traceback" not in bad.stderr

@@ -122,9 +122,8 @@ def cmd_plan(args) -> int:
     with AtomicOutput() as out:
         out.write_json(json_path, result.to_dict())
         label = f"{args.algorithm} (F = {result.fitness:.4f})"
-        out.save_figure(
-            out_dir / "plan_path.png", paths_figure(scenario, {label: result.waypoints})
-        )
+        fig = paths_figure(scenario, {label: result.waypoints}, feasible={label: result.feasible})
+        out.save_figure(out_dir / "plan_path.png", fig)
         fig = convergence_figure(
             scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
         )

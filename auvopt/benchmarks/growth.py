@@ -76,37 +76,36 @@ def run(quick: bool = False) -> dict:
 
 
 def growth_figure(result: dict):
-    """Three log-log panels: per-path evaluation time and whole-run time, with exponents."""
+    """Log-log panels, one quantity per axis: per-path evaluation time (top row, µs) and
+    whole-run time (bottom row, ms) against obstacles, waypoints and swarm size, with the fitted
+    exponents."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(15, 4.6), layout="constrained")
-    axes = fig.subplots(1, 3)
+    fig = Figure(figsize=(15, 8), layout="constrained")
+    axes = fig.subplots(2, 3)
     xlabels = {
         "obstacles": "number of obstacles",
         "waypoints": "number of free waypoints n",
         "swarm": "swarm size M",
     }
-    for ax, key in zip(axes, ("obstacles", "waypoints", "swarm"), strict=True):
+    rows = (
+        ("eval_us_per_path", 1.0, "eval_exponent", "o-", "evaluation time (µs per path)"),
+        ("run_s", 1e3, "run_exponent", "s-", f"whole run, {result['n_gen']} generations (ms)"),
+    )
+    for col, key in enumerate(("obstacles", "waypoints", "swarm")):
         s = result[key]
-        ax.loglog(
-            s["x"],
-            s["eval_us_per_path"],
-            "o-",
-            label=f"evaluation, µs per path (slope {s['eval_exponent']:.2f})",
-        )
-        ax.loglog(
-            s["x"],
-            np.array(s["run_s"]) * 1e3,
-            "s-",
-            label=f"whole run, ms, {result['n_gen']} generations (slope {s['run_exponent']:.2f})",
-        )
-        ax.set_xticks(s["x"], [str(x) for x in s["x"]], minor=False)
-        ax.set_xticks([], minor=True)
-        ax.set_xlabel(xlabels[key])
-        ax.set_ylabel("time (µs per path / ms per run)")
-        ax.set_title(f"cost vs {s['label']}")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        for row, (field, scale, slope, style, ylabel) in enumerate(rows):
+            ax = axes[row, col]
+            ax.loglog(s["x"], np.array(s[field]) * scale, style, color=f"C{row}",
+                      label=f"slope {s[slope]:.2f}")  # fmt: skip
+            ax.set_xticks(s["x"], [str(x) for x in s["x"]], minor=False)
+            ax.set_xticks([], minor=True)
+            ax.set_xlabel(xlabels[key])
+            ax.set_ylabel(ylabel)
+            kind = "evaluation" if row == 0 else "whole run"
+            ax.set_title(f"{kind} vs\n{s['label']}", fontsize=10)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=8, loc="upper left")
     fig.suptitle("Cost growth (log-log; slope = fitted exponent)")
     return fig
 

@@ -62,14 +62,19 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
         out.write_text(out_dir / "table.csv", to_csv(rows))
         curves = {n: [(r.history_evals, r.history) for r in rs] for n, rs in result.runs.items()}
         out.save_figure(out_dir / "convergence.png", convergence_figure(sc.name, curves))
-        best_of = {
-            f"{n} (F = {b.fitness:.4f})": b.waypoints
+        bests = {
+            f"{n} (F = {b.fitness:.4f})": b
             for n, rs in result.runs.items()
             for b in [min(rs, key=lambda r: (not r.feasible, r.fitness))]
         }
         out.save_figure(
             out_dir / "best_paths.png",
-            paths_figure(sc, best_of, f"Best path of each algorithm — {sc.name}"),
+            paths_figure(
+                sc,
+                {k: b.waypoints for k, b in bests.items()},
+                f"Best path of each algorithm — {sc.name}",
+                feasible={k: b.feasible for k, b in bests.items()},
+            ),
         )
         if track:
             report = simulate(best.waypoints, sc)

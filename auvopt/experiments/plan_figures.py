@@ -13,9 +13,15 @@ from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, setup
 __all__ = ["convergence_figure", "paths_figure"]
 
 
-def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = None):
+def paths_figure(
+    scenario,
+    paths: Mapping[str, np.ndarray],
+    title: str | None = None,
+    feasible: Mapping[str, bool] | None = None,
+):
     """The given waypoint polylines ``{label: (N, 3)}`` in 3D over the obstacles, with xy and xz
-    projections."""
+    projections.  ``feasible[label] = False`` draws that path dashed with hollow markers and adds
+    "INFEASIBLE" to its label; start (green triangle) and goal (red star) as in every figure."""
     fig = Figure(figsize=(14, 9.5), layout="constrained")
     fig.get_layout_engine().set(wspace=0.08)
     gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
@@ -29,9 +35,12 @@ def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = 
     for k, (label, P) in enumerate(paths.items()):
         P = np.asarray(P)
         c = colors[k % len(colors)]
-        ax3.plot(P[:, 0], P[:, 1], P[:, 2], "-o", color=c, ms=3, lw=1.6, label=label)
+        ok = True if feasible is None else bool(feasible.get(label, True))
+        style = {"ls": "-"} if ok else {"ls": "--", "mfc": "none", "alpha": 0.8}
+        shown = label if ok else f"{label} — INFEASIBLE"
+        ax3.plot(P[:, 0], P[:, 1], P[:, 2], marker="o", color=c, ms=3, lw=1.6, label=shown, **style)
         for ax, (i, j) in zip(axes2, ((0, 1), (0, 2)), strict=True):
-            ax.plot(P[:, i], P[:, j], "-o", color=c, ms=3, lw=1.4, label=label)
+            ax.plot(P[:, i], P[:, j], marker="o", color=c, ms=3, lw=1.4, label=shown, **style)
     for ax, (i, j) in zip([ax3, *axes2], ((0, 1), (0, 1), (0, 2)), strict=True):
         s, g = np.array(scenario.start), np.array(scenario.goal)
         if ax is ax3:
@@ -68,7 +77,7 @@ def convergence_figure(
         values = np.array([_step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])
         q25, median, q75 = np.nanpercentile(values, [25, 50, 75], axis=0)
         finals.append(np.nanmin(values[:, -1]))
-        n = f"{label} (median of {len(runs)})" if len(runs) > 1 else label
+        n = f"{label} (median of {len(runs)})" if len(runs) > 1 else f"{label} (1 run)"
         for ax in (ax_all, ax_zoom):
             (line,) = ax.plot(grid, median, lw=1.6, label=n)
             if len(runs) > 1:
@@ -83,8 +92,11 @@ def convergence_figure(
     for ax in (ax_all, ax_zoom):
         ax.set_xlabel("function evaluations")
         ax.grid(True, which="both", alpha=0.3)
-    ax_zoom.legend(fontsize=8, loc="upper right")
-    fig.suptitle(title or f"Convergence on {scenario_name} (band: 25th–75th percentile)")
+    handles, labels = ax_zoom.get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="outside right upper")
+    bands = any(len(runs) > 1 for runs in curves.values())
+    what = "median over runs, band: 25th–75th percentile" if bands else "one run, no band"
+    fig.suptitle(title or f"Convergence on {scenario_name} ({what})")
     return fig
 
 

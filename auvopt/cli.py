@@ -41,6 +41,18 @@ def _int_at_least(low: int):
 
 
 _positive_int = _int_at_least(1)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
 _seed = _int_at_least(0)
 
 
@@ -178,6 +190,7 @@ def _read_plan(path: str):
 def cmd_track(args) -> int:
     from auvopt.experiments.figures import tracking_figures
     from auvopt.experiments.output import AtomicOutput
+    from auvopt.experiments.trajectory import track_json, write_full_npz
     from auvopt.sim import simulate
 
     data, scenario, W = _read_plan(args.plan)
@@ -185,7 +198,11 @@ def cmd_track(args) -> int:
     out_dir = Path(args.out) if args.out else Path(args.plan).parent
     json_path = Path(args.json) if args.json else out_dir / "track.json"
     with AtomicOutput() as out:
-        out.write_json(json_path, {"plan": str(args.plan), **report.to_dict()})
+        full = None
+        if args.full:
+            full = write_full_npz(out, json_path.with_suffix(".npz"), report)
+        data_out = track_json(report, args.every, None if full is None else full.name)
+        out.write_json(json_path, {"plan": str(args.plan), **data_out})
         for name, fig in tracking_figures(report, scenario).items():
             out.save_figure(out_dir / f"track_{name}.png", fig)
     ttg = "not reached" if report.time_to_goal is None else f"{report.time_to_goal:.1f} s"
@@ -353,6 +370,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
     p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
     p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
+    p.add_argument(
+        "--every",
+        type=_positive_float,
+        default=1.0,
+        help="time step (s) of the time series in the JSON (default 1.0; scalars are exact)",
+    )
+    p.add_argument(
+        "--full",
+        action="store_true",
+        help="also write every series at full resolution to the JSON's .npz sidecar",
+    )
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")

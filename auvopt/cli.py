@@ -213,7 +213,7 @@ def cmd_track(args) -> int:
         f"(max {report.vertical_max:.3f})"
     )
     print(
-        f"  min clearance {report.min_clearance:.2f} m   control effort "
+        f"  flown clearance (raw obstacles) {report.min_clearance:.2f} m   control effort "
         f"{report.control_effort:.1f} s   inside space {'yes' if report.inside_space else 'NO'}"
         f"   verified {'yes' if report.verified else 'NO'}"
     )

@@ -101,3 +101,21 @@ def test_public_names_are_the_experiment_functions():
     assert auvopt.paths_figure is plan_figures.paths_figure
     for name in auvopt.__all__:
         assert getattr(auvopt, name) is not None
+
+
+def test_one_clearance_vocabulary():
+    from auvopt.benchmarks.best_known import best_known
+
+    p = auvopt.AUVPathProblem("space1")
+    W = np.array(best_known("space1")["waypoints"])
+    rep = p.report(W[1:-1].ravel())
+    d = rep.to_dict()
+    assert d["planned_clearance_inflated_m"] == d["clearance"] == rep.planned_clearance_inflated
+    assert rep.clearance == pytest.approx(p.clearances(W[1:-1].ravel()[None])[0])
+    track = auvopt.simulate(W, p.scenario)
+    s = track.summary()
+    assert s["flown_clearance_raw_m"] == s["min_clearance"] == track.flown_clearance_raw
+    # flown against the raw obstacles, planned against the inflated ones: the raw distance is
+    # larger by up to the safety margin, minus the tracking error
+    margin = p.scenario.safety_margin
+    assert track.min_clearance > rep.clearance + margin - track.cross_track_max - track.vertical_max

@@ -57,11 +57,18 @@ class PathReport:
     feasible: bool
     """V <= 1e-9."""
     clearance: float
-    """Smallest distance (m) from the path to an inflated obstacle surface (0 if it enters one)."""
+    """*Planned clearance, inflated*: the smallest distance (m) from the planned polyline to an
+    inflated obstacle surface (0 if it enters one); ``inf`` without obstacles."""
+
+    @property
+    def planned_clearance_inflated(self) -> float:
+        """:attr:`clearance` by its unambiguous name (see docs/guide/comparisons.md)."""
+        return self.clearance
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["clearance"] = None if math.isinf(self.clearance) else self.clearance
+        d["planned_clearance_inflated_m"] = d["clearance"]
         return d
 
 
@@ -79,7 +86,8 @@ class AUVPathProblem(Problem):
         ``(w1, w2, w3)`` of the penalty fitness, default ``(1.0, 0.1, 100.0)``; w1 and w2 also
         weight the constrained objective.
     clearance
-        Multi form only: add a third objective, minus the clearance (m).
+        Multi form only: add a third objective, minus the planned clearance to the inflated
+        obstacles (m), as :attr:`PathReport.clearance`.
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
     n_waypoints

@@ -82,8 +82,9 @@ class TrackingReport:
     """Time of arrival within R_acc of the goal (s); None if not reached."""
     reached_goal: bool
     min_clearance: float
-    """Smallest signed distance (m) of the sampled trajectory to the non-inflated obstacles
-    (negative inside one); ``inf`` without a scenario or obstacles (``None`` in JSON)."""
+    """*Flown clearance, raw*: the smallest signed distance (m) of the sampled trajectory to the
+    non-inflated obstacles (negative inside one); ``inf`` without a scenario or obstacles
+    (``None`` in JSON)."""
     inside_space: bool
     """The trajectory stayed within the scenario's space (no surface breach); True without one."""
     diverged: bool
@@ -115,15 +116,24 @@ class TrackingReport:
         """Simulated time over wall-clock integration time."""
         return float(self.t[-1]) / self.wall_time_s if self.wall_time_s > 0 else math.inf
 
+    @property
+    def flown_clearance_raw(self) -> float:
+        """:attr:`min_clearance` by its unambiguous name (see docs/guide/comparisons.md)."""
+        return self.min_clearance
+
     def summary(self) -> dict:
-        """The scalar fields only, JSON-safe."""
+        """The scalar fields only, JSON-safe (and ``flown_clearance_raw_m``)."""
         out = {}
         for f in fields(self):
             value = getattr(self, f.name)
             if not isinstance(value, (np.ndarray, dict)):
                 out[f.name] = _json_value(value)
+        out["flown_clearance_raw_m"] = out["min_clearance"]
         return out
 
     def to_dict(self) -> dict:
-        """Every field, JSON-safe: arrays as lists, non-finite numbers as None."""
-        return {f.name: _json_value(getattr(self, f.name)) for f in fields(self)}
+        """Every field, JSON-safe: arrays as lists, non-finite numbers as None (and
+        ``flown_clearance_raw_m``)."""
+        out = {f.name: _json_value(getattr(self, f.name)) for f in fields(self)}
+        out["flown_clearance_raw_m"] = out["min_clearance"]
+        return out

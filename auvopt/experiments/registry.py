@@ -76,10 +76,11 @@ PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de",
 COMPARE_ALGORITHMS = (
     "hybrid",
     *PAPER_ALGORITHMS,
+    "improved-spso-paper",
     *(n for n in ABLATIONS.values() if n not in ("hybrid", *PAPER_ALGORITHMS)),
 )
-"""What ``auvopt compare`` runs by default: the paper's set, auvopt's default planner and the
-ablation rows."""
+"""What ``auvopt compare`` runs by default: the paper's set, ImprovedSPSO with the paper's own
+(SPEC §5) settings beside the re-tuned one, auvopt's default planner and the ablation rows."""
 
 _PYMOO_KEYS = {"pop_size"}
 _SIGNATURE = {"improved-spso-paper": ImprovedSPSO}

@@ -41,7 +41,24 @@ def _int_at_least(low: int):
 
 
 _positive_int = _int_at_least(1)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
 _seed = _int_at_least(0)
+
+
+PLAN_EVALS = 40_000
+"""Default budget of ``auvopt plan`` (equivalent evaluations): the default planner's polish
+counts its NLP work (issue 17), and needs about 20,000 on the shipped scenes."""
 
 
 def _progress(total: int, desc: str):
@@ -55,6 +72,37 @@ def _budget(args):
     from auvopt.experiments.runner import Budget
 
     return Budget(n_evals=None, n_gen=args.gens) if args.gens else Budget(n_evals=args.evals)
+
+
+def _param_value(text: str):
+    """``--param`` value: a Python literal (number, True/False/None, quoted string, tuple), or
+    the text itself (``topology=ring``); ``true``/``false`` as booleans."""
+    import ast
+
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return ast.literal_eval(text.strip())
+    except (ValueError, SyntaxError):
+        return text.strip()
+
+
+def _params(items, names: list[str]) -> dict[str, dict]:
+    """``--param [ALGORITHM:]KEY=VALUE`` items -> ``{algorithm: {key: value}}``: without a
+    prefix, for every algorithm in ``names``."""
+    out: dict[str, dict] = {}
+    for item in items or []:
+        head, eq, value = item.partition("=")
+        if not eq or not head.strip():
+            raise BadInputError(f"--param {item!r}: expected KEY=VALUE or ALGORITHM:KEY=VALUE")
+        algo, colon, key = head.rpartition(":")
+        targets = [algo.strip()] if colon else names
+        for name in targets:
+            if name not in names:
+                raise BadInputError(f"--param {item!r}: {name!r} is not an algorithm of this run")
+            out.setdefault(name, {})[key.strip()] = _param_value(value)
+    return out
 
 
 def _budget_evals(budget, pop: int) -> int:
@@ -79,6 +127,8 @@ def cmd_plan(args) -> int:
             seed=args.seed,
             encoding=args.encoding,
             sampling=args.sampling,
+            params=_params(args.param, [args.algorithm]).get(args.algorithm),
+            n_waypoints=args.waypoints,
             on_generation=bar.update,
         )
     out_dir = Path(args.out)
@@ -86,9 +136,8 @@ def cmd_plan(args) -> int:
     with AtomicOutput() as out:
         out.write_json(json_path, result.to_dict())
         label = f"{args.algorithm} (F = {result.fitness:.4f})"
-        out.save_figure(
-            out_dir / "plan_path.png", paths_figure(scenario, {label: result.waypoints})
-        )
+        fig = paths_figure(scenario, {label: result.waypoints}, feasible={label: result.feasible})
+        out.save_figure(out_dir / "plan_path.png", fig)
         fig = convergence_figure(
             scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
         )
@@ -149,6 +198,7 @@ def _read_plan(path: str):
 def cmd_track(args) -> int:
     from auvopt.experiments.figures import tracking_figures
     from auvopt.experiments.output import AtomicOutput
+    from auvopt.experiments.trajectory import track_json, write_full_npz
     from auvopt.sim import simulate
 
     data, scenario, W = _read_plan(args.plan)
@@ -156,7 +206,11 @@ def cmd_track(args) -> int:
     out_dir = Path(args.out) if args.out else Path(args.plan).parent
     json_path = Path(args.json) if args.json else out_dir / "track.json"
     with AtomicOutput() as out:
-        out.write_json(json_path, {"plan": str(args.plan), **report.to_dict()})
+        full = None
+        if args.full:
+            full = write_full_npz(out, json_path.with_suffix(".npz"), report)
+        data_out = track_json(report, args.every, None if full is None else full.name)
+        out.write_json(json_path, {"plan": str(args.plan), **data_out})
         for name, fig in tracking_figures(report, scenario).items():
             out.save_figure(out_dir / f"track_{name}.png", fig)
     ttg = "not reached" if report.time_to_goal is None else f"{report.time_to_goal:.1f} s"
@@ -167,7 +221,7 @@ def cmd_track(args) -> int:
         f"(max {report.vertical_max:.3f})"
     )
     print(
-        f"  min clearance {report.min_clearance:.2f} m   control effort "
+        f"  flown clearance (raw obstacles) {report.min_clearance:.2f} m   control effort "
         f"{report.control_effort:.1f} s   inside space {'yes' if report.inside_space else 'NO'}"
         f"   verified {'yes' if report.verified else 'NO'}"
     )
@@ -195,6 +249,8 @@ def cmd_compare(args) -> int:
             budget=budget,
             pop_size=args.pop,
             seed=args.seed,
+            params=_params(args.param, names),
+            n_waypoints=args.waypoints,
             on_generation=bar.update,
         )
     paths, markdown = write_comparison(result, Path(args.out))
@@ -205,12 +261,23 @@ def cmd_compare(args) -> int:
 
 # --- bench -------------------------------------------------------------------------------------
 def cmd_bench(args) -> int:
+    from auvopt.benchmarks.headlines import load_results, write_headlines
     from auvopt.benchmarks.suite import run_suite
 
-    out_dir = Path(args.out)
-    results = run_suite(args.quick, out_dir, log=lambda m: print(m, file=sys.stderr))
-    print((out_dir / "report.md").read_text(encoding="utf-8"))
-    print(f"wrote {out_dir / 'report.md'} ({results['elapsed_s']:.0f} s)")
+    if args.from_results and not args.headlines:
+        raise BadInputError("--from-results: only with --headlines FILE")
+    if args.headlines and not Path(args.headlines).is_file():
+        raise BadInputError(f"--headlines {args.headlines}: no such file")
+    if args.from_results:
+        results = load_results(args.from_results)
+    else:
+        out_dir = Path(args.out)
+        results = run_suite(args.quick, out_dir, log=lambda m: print(m, file=sys.stderr))
+        print((out_dir / "report.md").read_text(encoding="utf-8"))
+        print(f"wrote {out_dir / 'report.md'} ({results['elapsed_s']:.0f} s)")
+    if args.headlines:
+        write_headlines(args.headlines, results)
+        print(f"wrote the headlines into {args.headlines}")
     return EXIT_OK
 
 
@@ -269,6 +336,21 @@ def _add_budget(p, default_evals=10_000):
     p.add_argument("--pop", type=_positive_int, default=40, help="swarm/population size (40)")
 
 
+def _add_param_waypoints(p, prefixed: bool):
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="[ALGORITHM:]KEY=VALUE" if prefixed else "KEY=VALUE",
+        help="algorithm parameter, checked like a constructor keyword (repeatable)"
+        + ("; without ALGORITHM: for every algorithm compared" if prefixed else ""),
+    )
+    p.add_argument(
+        "--waypoints",
+        type=_positive_int,
+        help="number of free waypoints n (default: the scenario's mission.waypoints)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from auvopt import __version__
     from auvopt.experiments.registry import ALGORITHMS, COMPARE_ALGORITHMS, DEFAULT_ALGORITHM
@@ -285,7 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
         choices=list(ALGORITHMS),
         help=f"planner (default {DEFAULT_ALGORITHM})",
     )
-    _add_budget(p)
+    _add_budget(p, default_evals=PLAN_EVALS)
+    _add_param_waypoints(p, prefixed=False)
     p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
     p.add_argument(
         "--encoding",
@@ -309,6 +392,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
     p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
     p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
+    p.add_argument(
+        "--every",
+        type=_positive_float,
+        default=1.0,
+        help="time step (s) of the time series in the JSON (default 1.0; scalars are exact)",
+    )
+    p.add_argument(
+        "--full",
+        action="store_true",
+        help="also write every series at full resolution to the JSON's .npz sidecar",
+    )
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
@@ -320,6 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated (default {','.join(COMPARE_ALGORITHMS)})",
     )
     _add_budget(p)
+    _add_param_waypoints(p, prefixed=True)
     p.add_argument("--seed", type=_seed, default=1, help="run r uses seed SEED + r (1)")
     p.add_argument("--out", default="out/compare", help="output folder (default out/compare)")
     p.set_defaults(func=cmd_compare)
@@ -365,6 +460,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="the benchmark suite, ratios against peers (issue 7)")
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
+    p.add_argument(
+        "--headlines",
+        metavar="FILE",
+        help="write the headline block between <!-- headlines:start/end --> in FILE (README.md)",
+    )
+    p.add_argument(
+        "--from-results",
+        metavar="JSON",
+        help="with --headlines: take the numbers from a saved results.json instead of running",
+    )
     p.set_defaults(func=cmd_bench)
     return ap
 

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from auvopt.benchmarks.best_known import best_known
 from auvopt.experiments.output import AtomicOutput
 from auvopt.experiments.plan_figures import convergence_figure, paths_figure
 from auvopt.experiments.runner import CompareResult
 from auvopt.experiments.tables import markdown_table, summary_rows, to_csv
 from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario, shipped_scenarios
 
 __all__ = ["write_comparison"]
 
@@ -20,11 +22,18 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
     from auvopt.sim import simulate
 
     sc = result.scenario
-    rows = summary_rows(result.runs, polished=result.polished)
+    known = best_known(sc.name) if sc.name in shipped_scenarios() else None
+    if known and load_scenario(sc.name) != sc:  # an edited copy of a shipped scene
+        known = None
+    rows = summary_rows(
+        result.runs, polished=result.polished, best_known=known["fitness"] if known else None
+    )
     budget = result.budget.termination
     title = (
         f"{sc.name}: {len(result.seeds)} runs per algorithm (seeds {result.seeds[0]}–"
-        f"{result.seeds[-1]}), {budget[1]} {budget[0][2:]}, population {result.pop_size}"
+        f"{result.seeds[-1]}), {budget[1]} "
+        f"{'equivalent evaluations' if budget[0] == 'n_evals' else 'generations'}, "
+        f"population {result.pop_size}"
     )
     markdown = markdown_table(rows, title)
     best = result.best()
@@ -53,14 +62,19 @@ def write_comparison(result: CompareResult, out_dir: Path, track: bool = True):
         out.write_text(out_dir / "table.csv", to_csv(rows))
         curves = {n: [(r.history_evals, r.history) for r in rs] for n, rs in result.runs.items()}
         out.save_figure(out_dir / "convergence.png", convergence_figure(sc.name, curves))
-        best_of = {
-            f"{n} (F = {b.fitness:.4f})": b.waypoints
+        bests = {
+            f"{n} (F = {b.fitness:.4f})": b
             for n, rs in result.runs.items()
             for b in [min(rs, key=lambda r: (not r.feasible, r.fitness))]
         }
         out.save_figure(
             out_dir / "best_paths.png",
-            paths_figure(sc, best_of, f"Best path of each algorithm — {sc.name}"),
+            paths_figure(
+                sc,
+                {k: b.waypoints for k, b in bests.items()},
+                f"Best path of each algorithm — {sc.name}",
+                feasible={k: b.feasible for k, b in bests.items()},
+            ),
         )
         if track:
             report = simulate(best.waypoints, sc)

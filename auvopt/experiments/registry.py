@@ -18,10 +18,13 @@ from pymoo.core.algorithm import Algorithm
 
 from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
 from auvopt.algorithms.ompl_planner import OMPLBITstar, OMPLInformedRRTstar, OMPLRRTConnect
+from auvopt.experiments.ablations import LinePolish
 
 __all__ = [
+    "ABLATIONS",
     "ALGORITHMS",
     "COMPARE_ALGORITHMS",
+    "DEFAULTS",
     "DEFAULT_ALGORITHM",
     "OMPL_ALGORITHMS",
     "PAPER_ALGORITHMS",
@@ -38,12 +41,40 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "ga": GA,
     "de": DE,
     "cmaes": CMAES,
+    "improved-spso-paper": ImprovedSPSO.spec_defaults,
+    "line-polish": LinePolish,
     "ompl-rrtconnect": OMPLRRTConnect,
     "ompl-bitstar": OMPLBITstar,
     "ompl-informed-rrtstar": OMPLInformedRRTstar,
 }
-"""Name -> pymoo Algorithm class; every one takes ``pop_size`` (CMA-ES as its population; OMPL's
-planners ignore it and run for their ``time_limit``, default 1 s)."""
+"""Name -> pymoo Algorithm class (or factory); every one takes ``pop_size`` (CMA-ES as its
+population; OMPL's planners ignore it and run for their ``time_limit``, default 1 s)."""
+
+DEFAULTS = {
+    "hybrid": "auvopt's: OMPL roadmap routes, improved-spso's re-tuned defaults, then the polish",
+    "improved-spso": "re-tuned for issue 3 (ImprovedSPSOParams; SPEC values in SPEC_DEFAULTS)",
+    "improved-spso-paper": "the paper's, SPEC §5 (ImprovedSPSO.spec_defaults())",
+    "spso2011": "the paper's, SPEC §5 (Clerc's SPSO2011: w = 1/(2 ln 2), c = 0.5 + ln 2, K = 3)",
+    "pso": "the paper's, SPEC §5 (w 0.9 -> 0.4, c1 = c2 = 2, |v| <= 0.2 range)",
+    "pymoo-pso": "pymoo 0.6's",
+    "ga": "pymoo 0.6's",
+    "de": "pymoo 0.6's",
+    "cmaes": "pymoo 0.6's (the cma package's)",
+    "line-polish": "ablation: the polish of 3 straight-line starts, no swarm",
+    "ompl-rrtconnect": "OMPL 2's RRTConnect, auvopt's exact validity, 1 s",
+    "ompl-bitstar": "OMPL 2's BITstar, auvopt's exact validity, 1 s",
+    "ompl-informed-rrtstar": "OMPL 2's InformedRRTstar, auvopt's exact validity, 1 s",
+}
+"""Where each planner's default parameters come from (for tables and notebooks)."""
+
+ABLATIONS = {
+    "line+polish (no swarm)": "line-polish",
+    "swarm only": "improved-spso",
+    "swarm+polish": "hybrid",
+    "roadmap only": "ompl-rrtconnect",
+}
+"""Ablation rows of Hybrid: label -> registry name (``roadmap only``: one OMPL RRT-Connect route,
+shortened and converted, no swarm, no polish)."""
 
 DEFAULT_ALGORITHM = "hybrid"
 """The best planner the project has: OMPL roadmap routes, ImprovedSPSO started on them, then a
@@ -55,11 +86,20 @@ PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de",
 OMPL_ALGORITHMS = ("ompl-rrtconnect", "ompl-bitstar", "ompl-informed-rrtstar")
 """OMPL's planners as peers (:mod:`auvopt.algorithms.ompl_planner`)."""
 
-COMPARE_ALGORITHMS = ("hybrid", *PAPER_ALGORITHMS, *OMPL_ALGORITHMS)
-"""What ``auvopt compare`` runs by default: the paper's set, OMPL's planners and auvopt's
-default planner."""
+COMPARE_ALGORITHMS = (
+    "hybrid",
+    *PAPER_ALGORITHMS,
+    "improved-spso-paper",
+    *OMPL_ALGORITHMS,
+    *(n for n in ABLATIONS.values() if n not in ("hybrid", *PAPER_ALGORITHMS, *OMPL_ALGORITHMS)),
+)
+"""What ``auvopt compare`` runs by default: the paper's set, ImprovedSPSO with the paper's own
+(SPEC §5) settings beside the re-tuned one, OMPL's planners, auvopt's default planner and the
+ablation rows."""
 
 _PYMOO_KEYS = {"pop_size"}
+_SIGNATURE = {"improved-spso-paper": ImprovedSPSO}
+"""Factories whose keywords are those of a class."""
 
 
 class UnknownAlgorithmError(ValueError):
@@ -68,7 +108,7 @@ class UnknownAlgorithmError(ValueError):
 
 def algorithm_keywords(name: str) -> set[str]:
     """The keywords ``make_algorithm(name, ...)`` accepts."""
-    cls = _lookup(name)
+    cls = _SIGNATURE.get(name) or _lookup(name)
     sig = inspect.signature(cls.__init__)
     return {
         p.name

@@ -20,8 +20,10 @@ import numpy as np
 import pymoo
 from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
+from pymoo.termination import get_termination
 
 import auvopt
+from auvopt.algorithms.hybrid import Hybrid
 from auvopt.experiments.output import json_safe
 from auvopt.experiments.registry import (
     COMPARE_ALGORITHMS,
@@ -30,6 +32,7 @@ from auvopt.experiments.registry import (
     make_algorithm,
 )
 from auvopt.planning import kernel
+from auvopt.planning.effort import WithinBudget
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
 from auvopt.planning.sampling import RoadmapSampling
@@ -63,6 +66,13 @@ class Budget:
     def termination(self) -> tuple[str, int]:
         return ("n_evals", self.n_evals) if self.n_evals is not None else ("n_gen", self.n_gen)
 
+    def pymoo_termination(self):
+        """The pymoo termination: an evaluation budget stops before a generation that would
+        overrun it (:class:`~auvopt.planning.effort.WithinBudget`)."""
+        if self.n_evals is not None:
+            return WithinBudget(self.n_evals)
+        return get_termination("n_gen", self.n_gen)
+
 
 @dataclass(frozen=True)
 class PlanResult:
@@ -78,9 +88,12 @@ class PlanResult:
     history: np.ndarray = field(repr=False)
     """Best-so-far fitness after each generation."""
     history_evals: np.ndarray = field(repr=False)
-    """Evaluations done by then."""
+    """Work done by then, in equivalent evaluations (exact ones plus the NLP's, see
+    :mod:`auvopt.planning.effort`)."""
     time_s: float
     """Planning time (s), start-up excluded."""
+    history_time_s: np.ndarray = field(default=None, repr=False)
+    """Wall time (s) since the start of the run after each generation."""
 
     @property
     def fitness(self) -> float:
@@ -109,6 +122,7 @@ class PlanResult:
             "report": self.report.to_dict(),
             "history": self.history.tolist(),
             "history_evals": self.history_evals.tolist(),
+            "history_time_s": None if self.history_time_s is None else self.history_time_s.tolist(),
             "time_s": self.time_s,
             "auvopt_version": auvopt.__version__,
             "pymoo_version": pymoo.__version__,
@@ -124,6 +138,8 @@ class _History(Callback):
         super().__init__()
         self.best: list[float] = []
         self.evals: list[int] = []
+        self.times: list[float] = []
+        self.t0 = time.perf_counter()
         self.on_generation = on_generation
         self._seen = 0
 
@@ -133,6 +149,7 @@ class _History(Callback):
         f = float(np.min(opt.get("F")[:, 0])) if len(opt) else math.inf
         self.best.append(min(f, self.best[-1]) if self.best else f)
         self.evals.append(int(algorithm.evaluator.n_eval))
+        self.times.append(time.perf_counter() - self.t0)
         if self.on_generation is not None:
             self.on_generation(self.evals[-1] - self._seen)
             self._seen = self.evals[-1]
@@ -148,6 +165,7 @@ def plan(
     params: dict | None = None,
     encoding: str = "absolute",
     sampling: str = "uniform",
+    n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
     """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
@@ -157,10 +175,13 @@ def plan(
     shortest roadmap route; :mod:`auvopt.planning.encoding`); ``params`` are the algorithm's
     keywords; ``sampling="roadmap"`` starts a quarter of the population on OMPL roadmap routes
     (:class:`~auvopt.planning.sampling.RoadmapSampling`, for every planner that takes
-    ``sampling=``); ``on_generation(new_evals)`` is called after every generation (progress bars).
+    ``sampling=``); ``n_waypoints`` overrides the scenario's waypoint count;
+    ``on_generation(new_evals)`` is called after every generation (progress bars).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if n_waypoints is not None:
+        scenario = AUVPathProblem(scenario, n_waypoints=n_waypoints).scenario
     budget = budget or Budget()
     params = dict(params or {})
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -179,8 +200,9 @@ def plan(
         problem = AUVPathProblem(scenario, encoding=encoding)
     kernel.warm_up()
     history = _History(on_generation)
-    t0 = time.perf_counter()
-    res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)
+    t0 = history.t0 = time.perf_counter()
+    term = budget.pymoo_termination()
+    res = minimize(problem, algo, term, seed=seed, callback=history, verbose=False)
     elapsed = time.perf_counter() - t0
     X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
     x = X[int(np.argmin(problem.fitness(X)))]
@@ -203,6 +225,7 @@ def plan(
         history=np.array(history.best),
         history_evals=np.array(history.evals),
         time_s=elapsed,
+        history_time_s=np.array(history.times),
     )
 
 
@@ -222,7 +245,8 @@ class CompareResult:
     budget: Budget
     pop_size: int
     polished: dict[str, list[PolishResult]] = field(default_factory=dict)
-    """The polish of every run's result, by algorithm (not for ``hybrid``)."""
+    """The post-hoc polish of every run's result, outside the budget, by algorithm (not for
+    ``hybrid`` and ``line-polish``, whose results are polished already)."""
 
     def best(self) -> PlanResult:
         """The overall best run (lowest fitness; feasible first)."""
@@ -239,19 +263,28 @@ def compare(
     pop_size: int = 40,
     seed: int = 1,
     polish_results: bool = True,
+    params: dict | None = None,
+    n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> CompareResult:
     """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r.
 
     ``polish_results``: also polish every run's result (:func:`auvopt.polish`), so that the raw and
     polished results stand side by side (the gain of the polish and of the swarm, issue 8).
+    ``params[name]``: keywords of algorithm ``name``; ``n_waypoints`` as in :func:`plan`.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if n_waypoints is not None:
+        scenario = AUVPathProblem(scenario, n_waypoints=n_waypoints).scenario
+    params = dict(params or {})
+    for name in params:
+        if name not in algorithms:
+            raise ValueError(f"params: {name!r} is not one of the algorithms compared")
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise ValueError(f"runs = {runs!r}: must be an integer >= 1")
     for name in algorithms:
-        make_algorithm(name, pop_size=pop_size)  # fail on a bad name before any run
+        make_algorithm(name, pop_size=pop_size, **params.get(name, {}))  # fail before any run
     budget = budget or Budget()
     seeds = [seed + r for r in range(runs)]
     results = {
@@ -262,6 +295,7 @@ def compare(
                 budget=budget,
                 pop_size=pop_size,
                 seed=s,
+                params=params.get(name),
                 on_generation=on_generation,
             )
             for s in seeds
@@ -274,6 +308,6 @@ def compare(
         polished = {
             name: [polish(problem, r.x) for r in rs]
             for name, rs in results.items()
-            if name != "hybrid"  # its result is polished already
+            if not isinstance(make_algorithm(name), Hybrid)  # polished already
         }
     return CompareResult(scenario, results, seeds, budget, pop_size, polished)

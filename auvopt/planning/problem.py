@@ -17,7 +17,7 @@ One class, three forms:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,11 +58,18 @@ class PathReport:
     feasible: bool
     """V <= 1e-9."""
     clearance: float
-    """Smallest distance (m) from the path to an inflated obstacle surface (0 if it enters one)."""
+    """*Planned clearance, inflated*: the smallest distance (m) from the planned polyline to an
+    inflated obstacle surface (0 if it enters one); ``inf`` without obstacles."""
+
+    @property
+    def planned_clearance_inflated(self) -> float:
+        """:attr:`clearance` by its unambiguous name (see docs/guide/comparisons.md)."""
+        return self.clearance
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["clearance"] = None if math.isinf(self.clearance) else self.clearance
+        d["planned_clearance_inflated_m"] = d["clearance"]
         return d
 
 
@@ -80,7 +87,8 @@ class AUVPathProblem(Problem):
         ``(w1, w2, w3)`` of the penalty fitness, default ``(1.0, 0.1, 100.0)``; w1 and w2 also
         weight the constrained objective.
     clearance
-        Multi form only: add a third objective, minus the clearance (m).
+        Multi form only: add a third objective, minus the planned clearance to the inflated
+        obstacles (m), as :attr:`PathReport.clearance`.
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
     encoding
@@ -93,6 +101,9 @@ class AUVPathProblem(Problem):
         deterministic); default the straight line.
     corridor_width
         Corridor only: half-width of the corridor (m; default 0.3 x start–goal distance).
+    n_waypoints
+        Number n of free waypoints, overriding the scenario's ``mission.waypoints`` (SPEC §3);
+        :attr:`scenario` is then the scenario with that count.
     """
 
     def __init__(
@@ -105,9 +116,14 @@ class AUVPathProblem(Problem):
         encoding: str = "absolute",
         reference=None,
         corridor_width: float | None = None,
+        n_waypoints: int | None = None,
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
+        if n_waypoints is not None:
+            if isinstance(n_waypoints, bool) or not isinstance(n_waypoints, int) or n_waypoints < 1:
+                raise ValueError(f"n_waypoints = {n_waypoints!r}: must be an integer >= 1")
+            scenario = replace(scenario, n_waypoints=n_waypoints, toml_text="")
         if form not in FORMS:
             raise ValueError(f"form = {form!r}: unknown problem form (known: {', '.join(FORMS)})")
         if backend not in BACKENDS:

@@ -45,8 +45,8 @@ VARIANTS = {
 ImprovedSPSO and the "line+polish" ablation are registry planners, ``improved-spso-paper`` and
 ``line-polish``): the hybrid as it was before the roadmap stage; and the swarm with each of the
 roadmap's parts (roadmap routes in the initial swarm; the corridor encoding along the straight
-line; both, the corridor along the shortest route), so the effect of each change is visible beside the paper's
-setting (absolute encoding, uniform start: the plain rows)."""
+line; both, the corridor along the shortest route), so the effect of each change is visible
+beside the paper's setting (absolute encoding, uniform start: the plain rows)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):

@@ -5,7 +5,9 @@ One class, three forms:
 - ``"penalty"`` — the paper's single objective
   ``F = w1 F1 + w2 F2 + w3 (F3 + V_O + V_psi + V_theta)``, no constraints;
 - ``"constrained"`` — objective ``w1 F1 + w2 F2`` and inequality constraints
-  ``G = [V_O, V_psi, V_theta] <= 0`` (pymoo's feasibility-first handling);
+  ``G = [V_O, V_psi, V_theta] <= 0`` (pymoo's feasibility-first handling), plus
+  ``[V_D, V_A]`` for a scene with surface/seabed hazards (issue 16, :mod:`~auvopt.planning.hazards`;
+  V includes them too);
 - ``"multi"`` — objectives ``(F1, F2)`` (and, with ``clearance=True``, minus the smallest
   clearance to an inflated obstacle, m), same ``G``.
 
@@ -23,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.problem import Problem
 
-from auvopt.planning import geometry, kernel
+from auvopt.planning import geometry, hazards, kernel
 from auvopt.planning.scenario import Scenario, load_scenario
 
 __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
@@ -58,6 +60,10 @@ class PathReport:
     """V <= 1e-9."""
     clearance: float
     """Smallest distance (m) from the path to an inflated obstacle surface (0 if it enters one)."""
+    V_depth: float = 0.0
+    """Depth violation V_D: length shallower than ``min_depth`` / L_SE (issue 16)."""
+    V_altitude: float = 0.0
+    """Altitude violation V_A: length closer than ``min_altitude`` to the seabed / L_SE."""
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -118,12 +124,13 @@ class AUVPathProblem(Problem):
         self.L_SE = float(np.linalg.norm(self.goal - self.start))
         self._spheres = scenario.sphere_arrays(inflated=True)
         self._boxes = scenario.box_arrays(inflated=True)
+        self._hazards = hazards.scenario_hazards(scenario)
         n = scenario.n_waypoints
         n_obj = 1 if form != "multi" else (3 if clearance else 2)
         super().__init__(
             n_var=3 * n,
             n_obj=n_obj,
-            n_ieq_constr=0 if form == "penalty" else 3,
+            n_ieq_constr=0 if form == "penalty" else (3 if self._hazards is None else 5),
             xl=np.tile(scenario.lower_array, n),
             xu=np.tile(scenario.upper_array, n),
         )
@@ -175,6 +182,11 @@ class AUVPathProblem(Problem):
         F1 = length / self.L_SE
         V_O = inside / self.L_SE
         V = V_O + v_psi + v_theta
+        V_D = V_A = np.zeros_like(V)
+        if self._hazards is not None:  # issue 16; scenes without the hazards score as before
+            hz = hazards.path_hazards(W, self._hazards, self.backend) / self.L_SE
+            V_D, V_A = hz[:, 0], hz[:, 1]
+            V = V + V_D + V_A
         feasible = V <= geometry.FEASIBILITY_TOL
         F3 = np.where(feasible, 0.0, 1.0)
         w1, w2, w3 = self.weights
@@ -187,6 +199,8 @@ class AUVPathProblem(Problem):
             "V_O": V_O,
             "V_psi": v_psi,
             "V_theta": v_theta,
+            "V_depth": V_D,
+            "V_altitude": V_A,
             "V": V,
             "feasible": feasible,
             "penalty": penalty,
@@ -204,6 +218,8 @@ class AUVPathProblem(Problem):
             out["F"] = t["penalty"][:, None]
             return
         G = np.column_stack([t["V_O"], t["V_psi"], t["V_theta"]])
+        if self._hazards is not None:
+            G = np.column_stack([G, t["V_depth"], t["V_altitude"]])
         # one feasibility tolerance everywhere: within it, pymoo must see a feasible point too
         out["G"] = np.where(t["feasible"][:, None], 0.0, G)
         if self.form == "constrained":
@@ -237,6 +253,8 @@ class AUVPathProblem(Problem):
             V=float(t["V"]),
             feasible=bool(t["feasible"]),
             clearance=float(self.clearances(x[None])[0]),
+            V_depth=float(t["V_depth"]),
+            V_altitude=float(t["V_altitude"]),
         )
 
     def __repr__(self) -> str:

@@ -19,9 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from auvopt.planning.seabed import Seabed, check_seabed, parse_seabed_table
+
 __all__ = ["Box", "Scenario", "ScenarioError", "Sphere", "load_scenario", "shipped_scenarios"]
 
-_TOP_KEYS = {"name", "description", "space", "mission", "obstacles"}
+_TOP_KEYS = {"name", "description", "space", "mission", "obstacles", "seabed"}
 _SPACE_KEYS = {"lower", "upper"}
 _MISSION_KEYS = {
     "start",
@@ -30,6 +32,8 @@ _MISSION_KEYS = {
     "safety_margin",
     "max_turn_deg",
     "max_pitch_deg",
+    "min_depth",
+    "min_altitude",
 }
 _OBSTACLE_KEYS = {"sphere": {"type", "center", "radius"}, "box": {"type", "lower", "upper"}}
 
@@ -97,6 +101,12 @@ class Scenario:
     source: str = field(default="<scenario>", compare=False)
     toml_text: str = field(default="", compare=False, repr=False)
     """The TOML text this scenario was loaded from (or an equivalent one), see :meth:`to_toml`."""
+    min_depth: float = 0.0
+    """d_min (m): paths stay at least this far below the surface (issue 16)."""
+    min_altitude: float = 0.0
+    """h_min (m): paths stay at least this far above the seabed (issue 16)."""
+    seabed: Seabed | None = None
+    """The bathymetry of ``[seabed]``; None: the seabed is the space's floor (issue 16)."""
 
     def __post_init__(self):
         _validate(self)
@@ -256,6 +266,20 @@ def _from_dict(data: dict, source: str, text: str) -> Scenario:
         boxes=tuple(boxes),
         source=source,
         toml_text=text,
+        min_depth=_number(mission, "min_depth", source, "mission", default=0.0),
+        min_altitude=_number(mission, "min_altitude", source, "mission", default=0.0),
+        seabed=_seabed(data, source),
+    )
+
+
+def _seabed(data: dict, source: str) -> Seabed | None:
+    if "seabed" not in data:
+        return None
+    here = Path(source).parent if Path(source).is_file() else None
+    return parse_seabed_table(
+        data["seabed"],
+        lambda key, value, problem: ScenarioError(source, key, value, problem),
+        (here, Path.cwd(), _shipped_dir()),
     )
 
 
@@ -341,6 +365,7 @@ def _validate(s: Scenario) -> None:
             raise ScenarioError(
                 src, f"box {i} upper", list(b.upper), f"must exceed lower {list(b.lower)} per axis"
             )
+    check_seabed(s, lambda key, value, problem: ScenarioError(src, key, value, problem))
     if s.start == s.goal:
         raise ScenarioError(src, "mission.goal", list(s.goal), "must differ from mission.start")
     for key, p in (("mission.start", s.start), ("mission.goal", s.goal)):
@@ -381,12 +406,15 @@ def _to_toml(s: Scenario) -> str:
         f"max_turn_deg = {math.degrees(s.max_turn)!r}",
         f"max_pitch_deg = {math.degrees(s.max_pitch)!r}",
     ]
+    lines += [f"{k} = {getattr(s, k)!r}" for k in ("min_depth", "min_altitude") if getattr(s, k)]
     for sp in s.spheres:
         lines += ["[[obstacles]]", 'type = "sphere"', f"center = {_fmt(sp.center)}"]
         lines.append(f"radius = {float(sp.radius)!r}")
     for b in s.boxes:
         lines += ["[[obstacles]]", 'type = "box"', f"lower = {_fmt(b.lower)}"]
         lines.append(f"upper = {_fmt(b.upper)}")
+    if s.seabed is not None:
+        lines += s.seabed.to_toml_lines()
     return "\n".join(lines) + "\n"
 
 

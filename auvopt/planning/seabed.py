@@ -1,0 +1,384 @@
+"""The seabed of a scenario: a bathymetry grid, bilinear between its nodes (issue 16).
+
+A :class:`Seabed` is the depth ``b(x, y)`` (m, positive down, NED as SPEC §1) of the sea floor on a
+rectilinear grid of nodes ``x_0 < … < x_(nx−1)`` (north) and ``y_0 < … < y_(ny−1)`` (east), bilinear
+inside each cell.  Outside the grid the boundary cell's bilinear polynomial is continued (the
+grid of a scenario covers its space, so planned paths never get there).
+
+It comes from the optional ``[seabed]`` table of a scenario file (:func:`parse_seabed_table`), in
+one of three forms (keys documented in ``docs/guide/seabed.md``):
+
+- ``depth = 90.0`` — a flat seabed;
+- ``x = [...]``, ``y = [...]``, ``depth = [[...], ...]`` — an inline grid, ``depth[i][j]`` at
+  ``(x[i], y[j])``;
+- ``file = "bathymetry.nc"`` — a NetCDF file read with xarray: a ``depth`` (positive down) or
+  ``elevation`` (positive up, GEBCO style: negative below sea level) variable on ``x``/``y`` (m)
+  or ``lat``/``lon`` (degrees, mapped to metres about ``origin = [lat0, lon0]``).
+
+Every error is a :class:`~auvopt.planning.scenario.ScenarioError`-like ``ValueError`` built by the
+caller's ``error(key, value, problem)`` callback, so that it names the file, key and value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "EARTH_RADIUS",
+    "SEABED_KEYS",
+    "Seabed",
+    "bilinear_depth",
+    "parse_seabed_table",
+    "read_bathymetry",
+]
+
+EARTH_RADIUS = 6_371_008.8
+"""Mean Earth radius (m, IUGG) of the local equirectangular map from lat/lon to x/y."""
+
+SEABED_KEYS = {"depth", "x", "y", "file", "variable", "origin"}
+"""The keys of a scenario's ``[seabed]`` table."""
+
+_X_NAMES = ("x",)
+_Y_NAMES = ("y",)
+_LAT_NAMES = ("lat", "latitude")
+_LON_NAMES = ("lon", "longitude")
+_VARIABLES = {"depth": 1.0, "elevation": -1.0}
+"""Known variable names and the sign that turns them into depth (positive down)."""
+
+ErrorFn = Callable[[str, object, str], Exception]
+
+
+def bilinear_depth(gx, gy, gd, px, py) -> np.ndarray:
+    """Bilinear depth of the grid ``(gx (nx,), gy (ny,), gd (nx, ny))`` at points ``(px, py)``.
+
+    The cell of a point is the one whose node interval contains it, clamped to the boundary
+    cells (so the boundary polynomial continues outside the grid).
+    """
+    px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
+    i = np.clip(np.searchsorted(gx, px, side="right") - 1, 0, len(gx) - 2)
+    j = np.clip(np.searchsorted(gy, py, side="right") - 1, 0, len(gy) - 2)
+    u = (px - gx[i]) / (gx[i + 1] - gx[i])
+    v = (py - gy[j]) / (gy[j + 1] - gy[j])
+    b00, b10 = gd[i, j], gd[i + 1, j]
+    b01, b11 = gd[i, j + 1], gd[i + 1, j + 1]
+    return b00 + (b10 - b00) * u + (b01 - b00) * v + (b00 - b10 - b01 + b11) * u * v
+
+
+@dataclass(frozen=True, eq=False)
+class Seabed:
+    """Bathymetry on a rectilinear grid, bilinear between nodes (depth positive down, m).
+
+    ``x`` ``(nx,)`` and ``y`` ``(ny,)`` strictly increasing node coordinates (m, NED), ``depth``
+    ``(nx, ny)`` with ``depth[i, j]`` at ``(x[i], y[j])``; at least 2 nodes per axis, every value
+    finite.  Arrays are read-only; equality and hashing are by value.  ``description`` says where
+    the grid came from (for messages and ``repr``).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    depth: np.ndarray
+    description: str = field(default="inline grid")
+
+    def __post_init__(self):
+        x = np.array(self.x, dtype=float).reshape(-1)
+        y = np.array(self.y, dtype=float).reshape(-1)
+        d = np.array(self.depth, dtype=float)
+        if len(x) < 2 or len(y) < 2 or d.shape != (len(x), len(y)):
+            raise ValueError(
+                f"seabed grid: depth has shape {d.shape}, x {len(x)} and y {len(y)} nodes: "
+                "need at least 2 nodes per axis and depth of shape (len(x), len(y))"
+            )
+        for name, a in (("x", x), ("y", y), ("depth", d)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"seabed grid: {name} has non-finite values (NaN or inf)")
+        for name, a in (("x", x), ("y", y)):
+            if not np.all(np.diff(a) > 0):
+                raise ValueError(f"seabed grid: {name} nodes must be strictly increasing")
+        for name, a in (("x", x), ("y", y), ("depth", d)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def flat(cls, depth: float, lower, upper) -> Seabed:
+        """A flat seabed at ``depth`` (m) over the horizontal extent of ``lower``–``upper``."""
+        return cls(
+            np.array([lower[0], upper[0]], float),
+            np.array([lower[1], upper[1]], float),
+            np.full((2, 2), float(depth)),
+            description=f"flat at {float(depth)!r} m",
+        )
+
+    @property
+    def is_flat(self) -> bool:
+        return bool(np.all(self.depth == self.depth.flat[0]))
+
+    def depth_at(self, px, py) -> np.ndarray:
+        """Seabed depth ``b(x, y)`` (m) at points (any broadcastable shapes)."""
+        return bilinear_depth(self.x, self.y, self.depth, px, py)
+
+    def covers(self, lower, upper) -> bool:
+        """Whether the grid's nodes span the horizontal extent ``[lower, upper]`` of a space."""
+        return bool(
+            self.x[0] <= lower[0]
+            and self.x[-1] >= upper[0]
+            and self.y[0] <= lower[1]
+            and self.y[-1] >= upper[1]
+        )
+
+    def to_toml_lines(self) -> list[str]:
+        """``[seabed]`` TOML lines that give back this seabed (flat or inline grid)."""
+        if self.is_flat and len(self.x) == 2 and len(self.y) == 2:
+            return ["[seabed]", f"depth = {float(self.depth.flat[0])!r}"]
+
+        def vec(a):
+            return "[" + ", ".join(repr(float(v)) for v in a) + "]"
+
+        rows = ",\n    ".join(vec(r) for r in self.depth)
+        depth = f"depth = [\n    {rows},\n]"
+        return ["[seabed]", f"x = {vec(self.x)}", f"y = {vec(self.y)}", depth]
+
+    def _key(self) -> tuple:
+        return (self.x.tobytes(), self.y.tobytes(), self.depth.tobytes(), self.depth.shape)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Seabed) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        return (
+            f"Seabed({self.description}; {len(self.x)} x {len(self.y)} nodes, depth "
+            f"{self.depth.min():g}..{self.depth.max():g} m)"
+        )
+
+
+# --- reading -----------------------------------------------------------------------------------
+def _first(names, candidates):
+    return next((n for n in candidates if n in names), None)
+
+
+def read_bathymetry(path, variable: str | None = None, origin=None) -> Seabed:
+    """Read a NetCDF bathymetry grid with xarray (issue 16).
+
+    ``variable``: ``"depth"`` (positive down) or ``"elevation"`` (positive up, GEBCO style: the
+    sea floor is negative); default the one the file has (``depth`` first).  Coordinates ``x``/``y``
+    (m, x north, y east) or ``lat``/``lon`` (degrees; needs ``origin = (lat0, lon0)``, mapped by
+    the local equirectangular projection ``x = R (lat − lat0) π/180``,
+    ``y = R cos(lat0) (lon − lon0) π/180``, R = :data:`EARTH_RADIUS`).  Descending coordinates are
+    sorted.  Raises ``ValueError`` naming the problem (the caller adds file and key).
+    """
+    import xarray as xr
+
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"cannot be read as NetCDF ({exc})") from None
+    with ds:
+        names = list(ds.data_vars)
+        if variable is None:
+            variable = _first(names, _VARIABLES)
+            if variable is None:
+                raise ValueError(f"has no 'depth' or 'elevation' variable (has: {names})")
+        elif variable not in names:
+            raise ValueError(f"has no variable {variable!r} (has: {names})")
+        sign = _VARIABLES.get(variable)
+        if sign is None:
+            positive = str(ds[variable].attrs.get("positive", "")).lower()
+            if positive not in ("up", "down"):
+                raise ValueError(
+                    f"variable {variable!r}: not 'depth' or 'elevation', and no "
+                    "attribute positive = 'up' or 'down' says which way it counts"
+                )
+            sign = 1.0 if positive == "down" else -1.0
+        da = ds[variable]
+        dims = list(da.dims)
+        xd, yd = _first(dims, _X_NAMES), _first(dims, _Y_NAMES)
+        lat, lon = _first(dims, _LAT_NAMES), _first(dims, _LON_NAMES)
+        if len(dims) != 2 or not ((xd and yd) or (lat and lon)):
+            raise ValueError(
+                f"variable {variable!r} has dimensions {dims}: expected (x, y) or (lat, lon)"
+            )
+        geographic = not (xd and yd)
+        if geographic:
+            if origin is None:
+                raise ValueError("is on lat/lon: the [seabed] table needs origin = [lat0, lon0]")
+            xd, yd = lat, lon
+        da = da.sortby([xd, yd]).transpose(xd, yd)
+        gx = np.asarray(da[xd].values, dtype=float)
+        gy = np.asarray(da[yd].values, dtype=float)
+        values = sign * np.asarray(da.values, dtype=float)
+    if geographic:
+        lat0, lon0 = origin
+        gx = EARTH_RADIUS * np.radians(gx - lat0)
+        gy = EARTH_RADIUS * math.cos(math.radians(lat0)) * np.radians(gy - lon0)
+    if not np.all(np.isfinite(values)):
+        bad = np.argwhere(~np.isfinite(values))[0]
+        raise ValueError(
+            f"variable {variable!r} has NaN or non-finite values (first at index {bad.tolist()})"
+        )
+    return Seabed(gx, gy, values, description=f"{Path(path).name}:{variable}")
+
+
+# --- the [seabed] table ------------------------------------------------------------------------
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number_list(table, key, error: ErrorFn) -> np.ndarray:
+    v = table[key]
+    if not isinstance(v, list) or len(v) < 2 or not all(_is_number(a) for a in v):
+        raise error(f"seabed.{key}", v, "must be an array of at least two numbers (m)")
+    a = np.array(v, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise error(f"seabed.{key}", v, "every number must be finite")
+    if not np.all(np.diff(a) > 0):
+        raise error(f"seabed.{key}", v, "nodes must be strictly increasing")
+    return a
+
+
+def _resolve(name: str, base_dirs) -> Path | None:
+    p = Path(name)
+    if p.is_absolute():
+        return p if p.is_file() else None
+    for d in base_dirs:
+        if d is not None and (Path(d) / p).is_file():
+            return Path(d) / p
+    return None
+
+
+def parse_seabed_table(table, error: ErrorFn, base_dirs=()) -> Seabed:
+    """A :class:`Seabed` from a scenario's ``[seabed]`` table (see the module docstring).
+
+    ``error(key, value, problem)`` builds the exception to raise (it names the file); a relative
+    ``file`` is looked up in ``base_dirs`` in order (the scenario file's folder, the working
+    directory, the shipped ``problems/``).
+    """
+    if not isinstance(table, dict):
+        raise error("seabed", table, "must be a table")
+    for k in table:
+        if k not in SEABED_KEYS:
+            raise error(
+                f"seabed.{k}", table[k], f"unknown key (known: {', '.join(sorted(SEABED_KEYS))})"
+            )
+    grid_keys = {"x", "y"} & set(table)
+    file_keys = {"variable", "origin"} & set(table)
+    if "file" in table:
+        for k in sorted(grid_keys | ({"depth"} & set(table))):
+            raise error(f"seabed.{k}", table[k], "not allowed together with seabed.file")
+        name = table["file"]
+        if not isinstance(name, str) or not name:
+            raise error("seabed.file", name, "must be a non-empty string (a NetCDF path)")
+        path = _resolve(name, base_dirs)
+        if path is None:
+            raise error("seabed.file", name, "no such file (relative paths: see the guide)")
+        variable = table.get("variable")
+        if variable is not None and (not isinstance(variable, str) or not variable):
+            raise error("seabed.variable", variable, "must be a non-empty string")
+        origin = table.get("origin")
+        if origin is not None:
+            ok = isinstance(origin, list) and len(origin) == 2 and all(map(_is_number, origin))
+            if not ok or not all(math.isfinite(a) for a in origin):
+                raise error("seabed.origin", origin, "must be [lat0, lon0], two finite numbers")
+            if not (-90.0 < origin[0] < 90.0 and -180.0 <= origin[1] <= 360.0):
+                raise error("seabed.origin", origin, "needs lat0 in (-90, 90), lon0 in [-180, 360]")
+        try:
+            return read_bathymetry(path, variable, origin)
+        except ValueError as exc:
+            raise error("seabed.file", name, str(exc)) from None
+    for k in sorted(file_keys):
+        raise error(f"seabed.{k}", table[k], "only allowed together with seabed.file")
+    if "depth" not in table:
+        raise error("seabed.depth", None, "missing (a number, or a grid with x and y, or a file)")
+    depth = table["depth"]
+    if _is_number(depth):
+        for k in sorted(grid_keys):
+            raise error(f"seabed.{k}", table[k], "not allowed with a flat seabed.depth")
+        if not math.isfinite(depth):
+            raise error("seabed.depth", depth, "must be finite")
+        return _flat_unbounded(float(depth))
+    for k in ("x", "y"):
+        if k not in table:
+            raise error(f"seabed.{k}", None, "missing (an inline grid needs x, y and depth)")
+    gx, gy = _number_list(table, "x", error), _number_list(table, "y", error)
+    shape_ok = (
+        isinstance(depth, list)
+        and len(depth) == len(gx)
+        and all(isinstance(r, list) and len(r) == len(gy) for r in depth)
+        and all(_is_number(v) for r in depth for v in r)
+    )
+    if not shape_ok:
+        raise error(
+            "seabed.depth",
+            _short(depth),
+            f"must be a number or a {len(gx)} x {len(gy)} array of numbers "
+            "(depth[i][j] at x[i], y[j])",
+        )
+    d = np.array(depth, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise error("seabed.depth", _short(depth), "every number must be finite")
+    return Seabed(gx, gy, d)
+
+
+_FLAT_EXTENT = 1e9
+"""Half-width (m) of the two-node grid of a flat ``seabed.depth`` (it covers any space)."""
+
+
+def _flat_unbounded(depth: float) -> Seabed:
+    return Seabed.flat(depth, (-_FLAT_EXTENT, -_FLAT_EXTENT), (_FLAT_EXTENT, _FLAT_EXTENT))
+
+
+def _short(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+# --- scenario checks ---------------------------------------------------------------------------
+def check_seabed(scenario, error: ErrorFn) -> None:
+    """Validate a scenario's ``min_depth``, ``min_altitude`` and ``seabed`` (issue 16).
+
+    ``min_depth``, ``min_altitude`` finite and ≥ 0; the seabed grid covers the space horizontally;
+    start and goal are in water (seabed depth > 0 there), at least ``min_depth`` deep and at
+    least ``min_altitude`` above the seabed (the space's floor without ``[seabed]``).
+    """
+    for key in ("min_depth", "min_altitude"):
+        v = getattr(scenario, key)
+        if not (_is_number(v) and math.isfinite(v) and v >= 0):
+            raise error(f"mission.{key}", v, "must be a finite number >= 0 (m)")
+    seabed = scenario.seabed
+    if seabed is not None and not isinstance(seabed, Seabed):
+        raise error("seabed", seabed, "must be a Seabed")
+    lo, hi = scenario.lower, scenario.upper
+    if seabed is not None and not seabed.covers(lo, hi):
+        raise error(
+            "seabed",
+            f"x {seabed.x[0]:g}..{seabed.x[-1]:g}, y {seabed.y[0]:g}..{seabed.y[-1]:g} m",
+            f"the grid must cover the space horizontally (x {lo[0]:g}..{hi[0]:g}, "
+            f"y {lo[1]:g}..{hi[1]:g} m)",
+        )
+    for key in ("start", "goal"):
+        p = getattr(scenario, key)
+        floor = float(seabed.depth_at(p[0], p[1])) if seabed is not None else float(hi[2])
+        where = "the seabed" if seabed is not None else "the space's floor"
+        if seabed is not None and floor <= 0.0:
+            raise error(
+                f"mission.{key}", list(p), f"no water there: the seabed is at depth {floor:g} m"
+            )
+        if p[2] < scenario.min_depth:
+            raise error(
+                f"mission.{key}",
+                list(p),
+                f"is shallower than mission.min_depth = {scenario.min_depth:g} m",
+            )
+        if floor - p[2] < scenario.min_altitude:
+            raise error(
+                f"mission.{key}",
+                list(p),
+                f"is {floor - p[2]:g} m above {where} (depth {floor:g} m there): "
+                f"less than mission.min_altitude = {scenario.min_altitude:g} m",
+            )

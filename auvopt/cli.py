@@ -102,7 +102,8 @@ def cmd_plan(args) -> int:
         + (
             ""
             if rep.feasible
-            else f" (V_O {rep.V_O:.3g}, V_psi {rep.V_psi:.3g}, V_theta {rep.V_theta:.3g})"
+            else f" (V_O {rep.V_O:.3g}, V_psi {rep.V_psi:.3g}, V_theta {rep.V_theta:.3g}"
+            f", V_depth {rep.V_depth:.3g}, V_altitude {rep.V_altitude:.3g})"
         )
     )
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
@@ -162,6 +163,14 @@ def cmd_track(args) -> int:
         f"  min clearance {report.min_clearance:.2f} m   control effort "
         f"{report.control_effort:.1f} s   inside space {'yes' if report.inside_space else 'NO'}"
         f"   verified {'yes' if report.verified else 'NO'}"
+    )
+    print(
+        "  margins kept (clearance / margin, time inside): "
+        + ", ".join(
+            f"{k} {m['clearance']:.2f} / {m['margin']:g} m, {m['intrusion_time']:.1f} s"
+            for k, m in report.margins.items()
+            if m["clearance"] is not None
+        )
     )
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
     return EXIT_OK if report.verified else EXIT_INVALID

@@ -24,7 +24,7 @@ from pymoo.optimize import minimize
 import auvopt
 from auvopt.experiments.output import json_safe
 from auvopt.experiments.registry import COMPARE_ALGORITHMS, DEFAULT_ALGORITHM, make_algorithm
-from auvopt.planning import kernel
+from auvopt.planning import hazards, kernel
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
 from auvopt.planning.scenario import Scenario, load_scenario
@@ -153,6 +153,7 @@ def plan(
     algo = make_algorithm(algorithm, pop_size=pop_size, **params)
     problem = AUVPathProblem(scenario)
     kernel.warm_up()
+    hazards.warm_up()
     history = _History(on_generation)
     t0 = time.perf_counter()
     res = minimize(problem, algo, budget.termination, seed=seed, callback=history, verbose=False)

@@ -37,6 +37,7 @@ __all__ = [
     "path_hazards",
     "scenario_hazards",
     "segment_hazard_length",
+    "warm_up",
 ]
 
 
@@ -277,3 +278,11 @@ def segment_hazard_length(A, B, scenario) -> np.ndarray:
     if hz is None:
         return np.zeros(A.shape[0])
     return hazard_lengths(A, B, *hz).sum(axis=1)
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) both kernels."""
+    A, B = np.zeros((1, 3)), np.ones((1, 3))
+    g, d, out = np.array([0.0, 1.0]), np.ones((2, 2)), np.empty((1, 2))
+    _segments_serial(A, B, g, g, d, 0.5, 0.5, out)
+    _segments_parallel(A, B, g, g, d, 0.5, 0.5, out)

@@ -8,7 +8,9 @@ it, the nonlinear programme over the ``3 n`` waypoint coordinates
     subject to  space bounds on every waypoint,
                 |Δψ_i| <= ψ_max − δ_ψ,  |θ_i| <= θ_max − δ_θ  (SPEC §4 angle limits),
                 every segment outside every inflated sphere (exact, C¹ constraint),
-                every segment on a fixed side of a plane separating it from each inflated box.
+                every segment on a fixed side of a plane separating it from each inflated box,
+                every waypoint at least min_depth deep, and points sampled along every segment
+                at least min_altitude above the seabed (issue 16).
 
 Surrogates (used inside the NLP only):
 
@@ -32,6 +34,14 @@ Obstacle constraints:
   largest margin; failing that the support plane through the box point closest to the segment;
   for a segment that cuts the box, the face that is cheapest to move both endpoints beyond — and
   re-chosen from the new path in each of ``rounds`` re-linearisations.
+
+Surface and seabed (issue 16, scenes with hazards only): ``z >= min_depth`` is a bound on every
+waypoint's z — z is linear along a segment, so the endpoints keep the whole segment deep enough;
+the seabed ``b(x, y)`` is a CasADi ``interpolant`` (``"linear"`` on the grid is bilinear, equal
+to :mod:`auvopt.planning.seabed`), and ``b(p) − z(p) >= min_altitude + seabed_slack`` at
+``seabed_samples`` evenly spaced points of every segment (its start included, the fixed start
+excluded).  Between samples the bilinear seabed may rise by more than the slack; the exact check
+then rejects the candidate like any other.
 
 The NLP is built once per problem structure (scenario, weights, surrogate settings) and cached;
 the planes are parameters.  Whatever IPOPT returns is clipped to the bounds and judged by the
@@ -128,6 +138,8 @@ def _build_nlp(
     max_iter: int,
     sphere_slots: int,
     tol: float,
+    seabed_samples: int = 16,
+    seabed_slack: float = 0.5,
 ) -> _NLP:
     """The CasADi/IPOPT NLP of the module docstring for ``problem`` (box planes as parameters)."""
     sc = problem.scenario
@@ -192,6 +204,15 @@ def _build_nlp(
                 lbg.append(obstacle_slack)
                 ubg.append(ca.inf)
 
+    hz = problem._hazards
+    if hz is not None:
+        bed = ca.interpolant("auvopt_seabed", "linear", [hz.gx, hz.gy], hz.gd.ravel(order="F"))
+        for s_idx in range(n_seg):
+            for k in range(int(s_idx == 0), seabed_samples):
+                p = pts[s_idx] + (k / seabed_samples) * seg[s_idx]
+                g.append(bed(ca.vertcat(p[0], p[1])) - p[2])
+                lbg.append(hz.min_altitude + seabed_slack)
+                ubg.append(ca.inf)
     g_all = ca.vertcat(*g)
     nlp = {"x": x, "p": params, "f": objective, "g": g_all}
     opts = {
@@ -211,7 +232,15 @@ def _build_nlp(
 
 
 def _nlp_for(
-    problem, obstacle_slack, angle_slack, eps_angle, max_iter, sphere_slots, tol=1e-6
+    problem,
+    obstacle_slack,
+    angle_slack,
+    eps_angle,
+    max_iter,
+    sphere_slots,
+    tol=1e-6,
+    seabed_samples=16,
+    seabed_slack=0.5,
 ) -> _NLP:
     key = (
         problem.scenario,
@@ -222,11 +251,21 @@ def _nlp_for(
         int(max_iter),
         int(sphere_slots),
         float(tol),
+        int(seabed_samples),
+        float(seabed_slack),
     )
     nlp = _CACHE.get(key)
     if nlp is None:
         nlp = _build_nlp(
-            problem, obstacle_slack, angle_slack, eps_angle, max_iter, sphere_slots, tol
+            problem,
+            obstacle_slack,
+            angle_slack,
+            eps_angle,
+            max_iter,
+            sphere_slots,
+            tol,
+            seabed_samples,
+            seabed_slack,
         )
         _CACHE[key] = nlp
     return nlp
@@ -421,6 +460,8 @@ def polish(
     sphere_slots: int = 8,
     tol: float = 1e-6,
     boundary_margin: float | None = None,
+    seabed_samples: int = 16,
+    seabed_slack: float = 0.5,
 ) -> PolishResult:
     """Refine the path ``x`` locally with IPOPT and keep the result only if it is exactly better.
 
@@ -452,6 +493,12 @@ def polish(
         the space's extent on each axis).  The exact check does not ask for it; it keeps the
         tracked vehicle, which overshoots a turn by up to about a metre, inside the space, so
         that a polished path also passes the closed-loop verification (SPEC §9).
+    seabed_samples
+        Points per segment at which the NLP keeps ``min_altitude`` above the seabed (scenes with
+        surface/seabed hazards only, issue 16).
+    seabed_slack
+        Extra altitude (m) the NLP keeps above ``min_altitude`` at those points (and extra depth
+        below ``min_depth``), so that the seabed between samples rarely cuts the exact margin.
 
     Returns
     -------
@@ -478,13 +525,30 @@ def polish(
             raise ValueError(f"{name} = {value!r}: must be a finite number > 0")
     if not isinstance(sphere_slots, int) or sphere_slots < 1:
         raise ValueError(f"sphere_slots = {sphere_slots!r}: must be an integer >= 1")
+    if type(seabed_samples) is not int or seabed_samples < 1:
+        raise ValueError(f"seabed_samples = {seabed_samples!r}: must be an integer >= 1")
+    if not (isinstance(seabed_slack, (int, float)) and 0 <= seabed_slack < math.inf):
+        raise ValueError(f"seabed_slack = {seabed_slack!r}: must be a finite number >= 0")
     if boundary_margin is None:
         boundary_margin = problem.scenario.safety_margin
     if not (isinstance(boundary_margin, (int, float)) and 0 <= boundary_margin < math.inf):
         raise ValueError(f"boundary_margin = {boundary_margin!r}: must be a finite number >= 0")
-    nlp = _nlp_for(problem, obstacle_slack, angle_slack, eps_angle, max_iter, sphere_slots, tol)
+    nlp = _nlp_for(
+        problem,
+        obstacle_slack,
+        angle_slack,
+        eps_angle,
+        max_iter,
+        sphere_slots,
+        tol,
+        seabed_samples,
+        seabed_slack,
+    )
     inset = np.minimum(boundary_margin, 0.25 * (problem.xu - problem.xl))
     xl, xu = problem.xl + inset, problem.xu - inset
+    if problem._hazards is not None:  # z >= min_depth (+ slack) on every waypoint, issue 16
+        z_min = min(problem._hazards.min_depth + seabed_slack, xu[2])
+        xl[2::3] = np.maximum(xl[2::3], z_min)
     x_in = np.clip(x0, xl, xu)
     input_report = problem.report(x0)
     n_evals = 1

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -89,7 +89,8 @@ class TrackingReport:
     diverged: bool
     """The simulation produced a non-finite or absurd state and was stopped."""
     verified: bool
-    """reached_goal and min_clearance > 0 and inside_space (and not diverged), SPEC §9."""
+    """reached_goal and min_clearance > 0 and inside_space (and not diverged), SPEC §9, and
+    every safety margin kept to ``settings["margin_keep"]`` of it (issue 16, :attr:`margins`)."""
     status: str
     """One line: how the run ended."""
     t_max: float
@@ -104,6 +105,26 @@ class TrackingReport:
     """Integrator back end that ran (``"compiled"`` or ``"vm"``)."""
     wall_time_s: float
     """Wall-clock time of the integration (s)."""
+    min_depth_clearance: float = math.inf
+    """Smallest depth of the trajectory below the surface (m); ``inf`` without a scenario."""
+    min_seabed_clearance: float = math.inf
+    """Smallest altitude above the seabed (m; the space's floor without ``[seabed]``)."""
+    obstacle_intrusion: float = 0.0
+    """Deepest intrusion into the obstacles' safety margin, max(0, margin − min_clearance) (m)."""
+    obstacle_intrusion_time: float = 0.0
+    """Time spent closer to an obstacle than its safety margin (s)."""
+    surface_intrusion: float = 0.0
+    """Deepest intrusion into min_depth, max(0, min_depth − min_depth_clearance) (m)."""
+    surface_intrusion_time: float = 0.0
+    """Time spent shallower than min_depth (s)."""
+    seabed_intrusion: float = 0.0
+    """Deepest intrusion into min_altitude, max(0, min_altitude − min_seabed_clearance) (m)."""
+    seabed_intrusion_time: float = 0.0
+    """Time spent closer to the seabed than min_altitude (s)."""
+    margins: dict = field(default_factory=dict)
+    """Per hazard (``"obstacles"``, ``"surface"``, ``"seabed"``) the
+    :class:`~auvopt.sim.margins.MarginCheck` as a dict: margin, clearance, intrusion,
+    intrusion_time, tightest_t, tightest_point (empty without a scenario)."""
 
     @property
     def n_samples(self) -> int:

@@ -66,6 +66,12 @@ class TrackingSettings:
     """RK4 steps integrated per call of the generated integrator (a horizon)."""
     backend: str = "auto"
     """Integrator back end, one of :data:`BACKENDS`."""
+    margin_keep: float = 0.8
+    """Fraction in [0, 1] of every safety margin (obstacles' safety_margin, min_depth,
+    min_altitude) a verified flight must keep (issue 16).  0.8: the default guidance and
+    controller track the shipped plans within about 0.5 m (1 m at a sharp turn), a fifth of the
+    5 m margins of the shipped scenes; a flight that eats more is not the flight that was planned.
+    0 restores SPEC §9's rule (touching nothing is enough)."""
 
     def __post_init__(self):
         for name in _POSITIVE:
@@ -81,6 +87,12 @@ class TrackingSettings:
             )
         if isinstance(self.chunk, bool) or not isinstance(self.chunk, int) or self.chunk < 1:
             raise SettingsError(f"TrackingSettings.chunk = {self.chunk!r}: must be an integer >= 1")
+        keep = self.margin_keep
+        if isinstance(keep, bool) or not isinstance(keep, (int, float)) or not 0 <= keep <= 1:
+            raise SettingsError(
+                f"TrackingSettings.margin_keep = {keep!r}: must be a number in [0, 1]"
+            )
+        object.__setattr__(self, "margin_keep", float(keep))
         if self.backend not in BACKENDS:
             raise SettingsError(
                 f"TrackingSettings.backend = {self.backend!r}: must be one of {', '.join(BACKENDS)}"

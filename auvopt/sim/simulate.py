@@ -9,6 +9,7 @@ import numpy as np
 
 from auvopt.guidance.lookahead import segment_angles
 from auvopt.sim.integrator import N_Z, closed_loop
+from auvopt.sim.margins import margin_checks
 from auvopt.sim.report import TrackingReport
 from auvopt.sim.settings import SettingsError, TrackingSettings
 from auvopt.vehicle.model import N_STATES
@@ -230,9 +231,11 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
         lo, hi = np.array(scenario.lower), np.array(scenario.upper)
         inside = bool(np.all((X[:, 0:3] >= lo) & (X[:, 0:3] <= hi)))
         name = scenario.name
+        checks = margin_checks(X[:, 0:3], settings.dt, scenario, clearance)
     else:
-        clearance, inside, name = math.inf, True, None
-    verified = bool(reached and not diverged and clearance > 0 and inside)
+        clearance, inside, name, checks = math.inf, True, None, {}
+    lost = [c for c in checks.values() if not c.kept(settings.margin_keep)]
+    verified = bool(reached and not diverged and clearance > 0 and inside and not lost)
     if diverged:
         status = f"diverged at t = {t[-1] + settings.dt:.2f} s (non-finite or absurd state)"
     elif reached:
@@ -245,6 +248,12 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
             reasons.append(f"clearance {clearance:.3f} m <= 0")
         if not inside:
             reasons.append("left the space")
+        reasons += [
+            f"{c.hazard} clearance {c.clearance:.2f} m < {settings.margin_keep:g} x "
+            f"margin {c.margin:g} m"
+            for c in lost
+            if c.clearance > 0
+        ]
         status += "; not verified: " + ", ".join(reasons)
     return TrackingReport(
         t=_readonly(t),
@@ -282,4 +291,23 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
         settings=settings.to_dict(),
         backend=loop.backend,
         wall_time_s=float(wall),
+        **_margin_fields(checks),
     )
+
+
+def _margin_fields(checks) -> dict:
+    """The TrackingReport fields of issue 16 from :func:`~auvopt.sim.margins.margin_checks`."""
+    if not checks:
+        return {}
+    ob, su, sb = checks["obstacles"], checks["surface"], checks["seabed"]
+    return {
+        "min_depth_clearance": su.clearance,
+        "min_seabed_clearance": sb.clearance,
+        "obstacle_intrusion": ob.intrusion,
+        "obstacle_intrusion_time": ob.intrusion_time,
+        "surface_intrusion": su.intrusion,
+        "surface_intrusion_time": su.intrusion_time,
+        "seabed_intrusion": sb.intrusion,
+        "seabed_intrusion_time": sb.intrusion_time,
+        "margins": {k: c.to_dict() for k, c in checks.items()},
+    }

@@ -1,0 +1,144 @@
+"""Safety margins of a flown trajectory: obstacles, surface and seabed (issue 16).
+
+A plan promises margins: ``safety_margin`` to every obstacle, ``min_depth`` below the surface and
+``min_altitude`` above the seabed (SPEC §2, issue 16).  A flight may eat into them — the vehicle
+does not follow the polyline exactly — and :func:`margin_checks` measures by how much, from the
+sampled trajectory: for each hazard the smallest clearance, the deepest intrusion into the margin
+(m), the time spent inside the margin (s) and where the tightest pass happened.  The verification
+(:func:`auvopt.simulate`) requires every clearance to keep ``margin_keep`` times its margin
+(:class:`~auvopt.sim.TrackingSettings`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "HAZARDS",
+    "MarginCheck",
+    "margin_checks",
+    "obstacle_distances",
+    "seabed_clearances",
+    "surface_clearances",
+]
+
+HAZARDS = ("obstacles", "surface", "seabed")
+"""The hazards checked, in report order."""
+
+_CHUNK = 4096
+"""Samples per block of the per-sample obstacle distances (bounds the temporaries' size)."""
+
+
+@dataclass(frozen=True)
+class MarginCheck:
+    """How one flown trajectory kept one safety margin."""
+
+    hazard: str
+    """``"obstacles"``, ``"surface"`` or ``"seabed"``."""
+    margin: float
+    """The margin promised by the plan (m): safety_margin, min_depth or min_altitude."""
+    clearance: float
+    """Smallest clearance of the trajectory (m): signed distance to the nearest non-inflated
+    obstacle, depth below the surface, or altitude above the seabed; ``inf`` if none."""
+    intrusion: float
+    """Deepest intrusion into the margin, ``max(0, margin − clearance)`` (m)."""
+    intrusion_time: float
+    """Time spent with clearance < margin (s): samples inside times dt."""
+    tightest_t: float | None
+    """Time of the smallest clearance (s); None without the hazard."""
+    tightest_point: tuple[float, float, float] | None
+    """Position of the vehicle there (m, NED); None without the hazard."""
+
+    def kept(self, fraction: float) -> bool:
+        """Whether the clearance keeps ``fraction`` of the margin: ``clearance >= fraction ·
+        margin`` (and, for obstacles, ``clearance > 0`` as SPEC §9: touching one is a hit)."""
+        kept = self.clearance >= fraction * self.margin
+        return kept and (self.clearance > 0.0 or self.hazard != "obstacles")
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["clearance"] = None if math.isinf(self.clearance) else self.clearance
+        d["tightest_point"] = None if self.tightest_point is None else list(self.tightest_point)
+        return d
+
+
+def obstacle_distances(points: np.ndarray, scenario) -> np.ndarray:
+    """Signed distance (m) of every point ``(N, 3)`` to the nearest non-inflated obstacle.
+
+    Negative inside one; ``inf`` without obstacles.  Computed in blocks of samples.
+    """
+    P = np.asarray(points, dtype=float)
+    out = np.full(len(P), np.inf)
+    centres, radii = scenario.sphere_arrays(inflated=False)
+    lo, hi = scenario.box_arrays(inflated=False)
+    for s in range(0, len(P), _CHUNK):
+        Q = P[s : s + _CHUNK, None, :]
+        best = out[s : s + _CHUNK]
+        if len(radii):
+            d = np.linalg.norm(Q - centres[None], axis=-1) - radii
+            best = np.minimum(best, d.min(axis=1))
+        if len(lo):
+            q = np.maximum(lo[None] - Q, Q - hi[None])
+            d = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+            best = np.minimum(best, d.min(axis=1))
+        out[s : s + _CHUNK] = best
+    return out
+
+
+def surface_clearances(points: np.ndarray) -> np.ndarray:
+    """Depth below the surface (m) of every point ``(N, 3)``: its z (NED, z down)."""
+    return np.asarray(points, dtype=float)[:, 2].copy()
+
+
+def seabed_clearances(points: np.ndarray, scenario) -> np.ndarray:
+    """Altitude above the seabed (m) of every point: ``b(x, y) − z``.
+
+    ``b`` is the scenario's bilinear ``[seabed]``, or the space's floor ``z = upper[2]`` without
+    one (negative below it).
+    """
+    P = np.asarray(points, dtype=float)
+    if scenario.seabed is None:
+        return scenario.upper[2] - P[:, 2]
+    return scenario.seabed.depth_at(P[:, 0], P[:, 1]) - P[:, 2]
+
+
+def _check(hazard, margin, clearance, points, dt, min_clearance=None) -> MarginCheck:
+    if not np.isfinite(clearance).any():
+        return MarginCheck(hazard, float(margin), math.inf, 0.0, 0.0, None, None)
+    k = int(np.argmin(clearance))
+    c = float(clearance[k]) if min_clearance is None else float(min_clearance)
+    return MarginCheck(
+        hazard,
+        float(margin),
+        c,
+        max(0.0, float(margin) - c),
+        float(np.count_nonzero(clearance < margin)) * dt,
+        k * dt,
+        tuple(float(v) for v in points[k]),
+    )
+
+
+def margin_checks(points, dt: float, scenario, obstacle_clearance=None) -> dict[str, MarginCheck]:
+    """The :class:`MarginCheck` of every hazard of ``scenario`` for samples ``points`` ``(N, 3)``
+    taken every ``dt`` seconds, keyed by :data:`HAZARDS`.
+
+    ``obstacle_clearance`` (m), if given, is the smallest obstacle clearance already computed by
+    :func:`auvopt.sim.simulate.obstacle_clearance`; it is the one reported (the per-sample
+    distances here give the time inside the margin and the tightest pass).
+    """
+    P = np.asarray(points, dtype=float)
+    return {
+        "obstacles": _check(
+            "obstacles",
+            scenario.safety_margin,
+            obstacle_distances(P, scenario),
+            P,
+            dt,
+            obstacle_clearance,
+        ),
+        "surface": _check("surface", scenario.min_depth, surface_clearances(P), P, dt),
+        "seabed": _check("seabed", scenario.min_altitude, seabed_clearances(P, scenario), P, dt),
+    }

@@ -46,6 +46,73 @@ def _mark_switches(ax, report, label=True):
         )
 
 
+_TIGHTEST_STYLE = {
+    "obstacles": dict(marker="X", color="magenta"),
+    "surface": dict(marker="v", color="tab:cyan"),
+    "seabed": dict(marker="P", color="saddlebrown"),
+}
+
+
+def _hazards(report, scenario) -> list[str]:
+    """The hazards of the scenario whose tightest pass the figures mark (issue 16)."""
+    if scenario is None or not report.margins:
+        return []
+    out = ["obstacles"] if scenario.n_obstacles else []
+    if scenario.min_depth > 0:
+        out.append("surface")
+    if scenario.seabed is not None or scenario.min_altitude > 0:
+        out.append("seabed")
+    return out
+
+
+def _mark_tightest(ax, report, scenario, axes_idx=None):
+    """Mark, for every hazard, where the flight came closest to it (clearance and margin)."""
+    for hazard in _hazards(report, scenario):
+        m = report.margins[hazard]
+        if m["tightest_point"] is None:
+            continue
+        p = np.array(m["tightest_point"])
+        coords = p[:, None] if axes_idx is None else (p[axes_idx[0]], p[axes_idx[1]])
+        ax.plot(
+            *coords,
+            ls="none",
+            ms=11,
+            mec="k",
+            mew=0.8,
+            zorder=5,
+            label=f"tightest {hazard}: {m['clearance']:.2f} m (margin {m['margin']:g} m)",
+            **_TIGHTEST_STYLE[hazard],
+        )
+
+
+def _seabed_profile(ax, report, scenario, i):
+    """In an xz / yz view: the seabed under the AUV, its altitude margin and min_depth."""
+    hazards = _hazards(report, scenario)
+    X = report.states
+    if "seabed" in hazards:
+        from auvopt.sim.margins import seabed_clearances
+
+        bed = seabed_clearances(X[:, :3], scenario) + X[:, 2]
+        ax.plot(X[:, i], bed, color="saddlebrown", lw=1.2, label="seabed under the AUV")
+        if scenario.min_altitude > 0:
+            ax.plot(
+                X[:, i],
+                bed - scenario.min_altitude,
+                color="saddlebrown",
+                ls=":",
+                lw=1.0,
+                label=f"min_altitude {scenario.min_altitude:g} m above it",
+            )
+    if "surface" in hazards:
+        ax.axhline(
+            scenario.min_depth,
+            color="tab:cyan",
+            ls=":",
+            lw=1.0,
+            label=f"min_depth {scenario.min_depth:g} m",
+        )
+
+
 def _endpoints_3d(ax, W):
     kw = dict(ls="none", mec="k", mew=0.6, clip_on=False)
     ax.plot(*W[0][:, None], marker="^", color="tab:green", ms=10, label="start", **kw)
@@ -76,6 +143,7 @@ def trajectory_3d_figure(report, scenario=None) -> Figure:
     ax.plot(X[:, 0], X[:, 1], X[:, 2], **ACTUAL_STYLE)
     ax.plot(W[:, 0], W[:, 1], W[:, 2], **PLANNED_STYLE)
     _endpoints_3d(ax, W)
+    _mark_tightest(ax, report, scenario)
     where = f" — {scenario.name}" if scenario is not None else ""
     ax.set_title(f"Closed-loop tracking{where} ({_status(report)})")
     ax.legend(loc="upper left", fontsize=8)
@@ -101,9 +169,15 @@ def projections_figure(report, scenario=None) -> Figure:
         ax.plot(W[:, i], W[:, j], **PLANNED_STYLE)
         ax.plot(W[0, i], W[0, j], "^", color="tab:green", ms=8, label="start")
         ax.plot(W[-1, i], W[-1, j], "*", color="k", ms=11, label="goal")
+        if j == 2:
+            _seabed_profile(ax, report, scenario, i)
+        _mark_tightest(ax, report, scenario, (i, j))
         ax.set_title(f"{plane} projection")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="best", fontsize=8)
+    handles = [h for h in axes[1].get_lines() if str(h.get_label()).startswith(("seabed", "min_"))]
+    if handles:
+        axes[1].legend(handles=handles, loc="lower left", fontsize=7)
     where = f" — {scenario.name}" if scenario is not None else ""
     fig.suptitle(f"Planned vs tracked path, projections{where} (obstacles not inflated)")
     return fig

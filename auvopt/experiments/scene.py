@@ -10,16 +10,48 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from auvopt.planning.scenario import Scenario
 
-__all__ = ["draw_obstacles_2d", "draw_obstacles_3d", "setup_axes_3d"]
+__all__ = [
+    "draw_obstacles_2d",
+    "draw_obstacles_3d",
+    "draw_seabed_2d",
+    "draw_seabed_3d",
+    "setup_axes_3d",
+]
 
 SPHERE_COLOR = "tab:gray"
 BOX_COLOR = "tab:brown"
+SEABED_COLOR = "peru"
 
 _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
+def _seabed_grid(scenario: Scenario, n: int = 41):
+    """The scenario's seabed sampled on an ``n x n`` grid over the space: X, Y, depth."""
+    lo, hi = scenario.lower_array, scenario.upper_array
+    X, Y = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n), indexing="ij")
+    return X, Y, np.minimum(scenario.seabed.depth_at(X, Y), hi[2])
+
+
+def draw_seabed_3d(ax, scenario: Scenario, alpha: float = 0.35):
+    """The ``[seabed]`` as a shaded surface (clipped to the space's floor); nothing without one."""
+    if scenario.seabed is None:
+        return
+    ax.plot_surface(*_seabed_grid(scenario), color=SEABED_COLOR, alpha=alpha, lw=0, shade=True)
+
+
+def draw_seabed_2d(ax, scenario: Scenario):
+    """Seabed depth contours (m) in the xy plane, labelled; nothing without ``[seabed]``."""
+    if scenario.seabed is None:
+        return
+    X, Y, D = _seabed_grid(scenario)
+    cs = ax.contour(X, Y, D, levels=10, cmap="copper_r", linewidths=0.8, alpha=0.8)
+    ax.clabel(cs, fontsize=7, fmt="%.0f m")
+
+
 def draw_obstacles_3d(ax, scenario: Scenario, inflated: bool = False, alpha: float = 0.25):
-    """Spheres as surfaces and boxes as shaded faces, to scale (inflated by the margin or not)."""
+    """Spheres as surfaces and boxes as shaded faces, to scale (inflated by the margin or not),
+    over the seabed when the scenario has one."""
+    draw_seabed_3d(ax, scenario)
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
     centers, radii = scenario.sphere_arrays(inflated=inflated)
     for c, r in zip(centers, radii, strict=True):
@@ -69,6 +101,8 @@ def draw_obstacles_2d(ax, scenario: Scenario, plane: str, inflated: bool = False
     from matplotlib.patches import Circle, Rectangle
 
     i, j = _PLANES[plane]
+    if plane == "xy" and not inflated:
+        draw_seabed_2d(ax, scenario)
     centers, radii = scenario.sphere_arrays(inflated=inflated)
     for c, r in zip(centers, radii, strict=True):
         ax.add_patch(Circle((c[i], c[j]), r, color=SPHERE_COLOR, alpha=alpha, lw=0))

@@ -3,7 +3,9 @@
 Both peers are measured in the same run on the same populations; every figure is printed as
 paths per second and as the kernel's speed-up over the plain vectorised numpy implementation
 (:mod:`auvopt.planning.geometry`).  Also: how the cost grows with the number of obstacles,
-waypoints and the batch size.  Run ``python -m auvopt.benchmarks.evaluate [--quick]``.
+waypoints and the batch size, and a scene over a 200 x 200 bathymetry grid with min_depth and
+min_altitude (issue 16: the numba hazard kernel against :func:`hazard_lengths_numpy`).
+Run ``python -m auvopt.benchmarks.evaluate [--quick]``.
 """
 
 from __future__ import annotations
@@ -15,8 +17,10 @@ import numpy as np
 
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import Box, Scenario, Sphere, load_scenario
+from auvopt.planning.seabed import Seabed
+from auvopt.planning.survey_terrain import survey_depth
 
-__all__ = ["random_scenario", "run", "throughput"]
+__all__ = ["random_scenario", "run", "seabed_scenario", "throughput"]
 
 
 def random_scenario(n_obstacles: int, n_waypoints: int, seed: int = 0) -> Scenario:
@@ -37,6 +41,28 @@ def random_scenario(n_obstacles: int, n_waypoints: int, seed: int = 0) -> Scenar
         safety_margin=2.0,
         spheres=tuple(Sphere(tuple(c), float(r)) for c, r in zip(centers, radii, strict=True)),
         boxes=tuple(Box(tuple(lo), tuple(lo + s)) for lo, s in zip(lows, sizes, strict=True)),
+    )
+
+
+def seabed_scenario(n_grid: int = 200, n_obstacles: int = 8, n_waypoints: int = 6) -> Scenario:
+    """:func:`random_scenario` over the survey terrain sampled on an ``n_grid²`` grid, with
+    ``min_depth`` 5 m and ``min_altitude`` 10 m (the space is 150 m deep)."""
+    base = random_scenario(n_obstacles, n_waypoints)
+    g = np.linspace(0.0, 500.0, n_grid)
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    return Scenario(
+        name=f"seabed-{n_grid}x{n_grid}",
+        lower=base.lower,
+        upper=(500.0, 500.0, 150.0),
+        start=base.start,
+        goal=base.goal,
+        n_waypoints=n_waypoints,
+        safety_margin=base.safety_margin,
+        spheres=base.spheres,
+        boxes=base.boxes,
+        min_depth=5.0,
+        min_altitude=10.0,
+        seabed=Seabed(g, g, survey_depth(X, Y), description=f"survey terrain {n_grid}²"),
     )
 
 
@@ -90,6 +116,12 @@ def run(quick: bool = False) -> dict:
         _row(f"8 obstacles, {n} waypoints, batch 40", *pair(random_scenario(8, n), 40))
         for n in (3, 6, 12)
     ]
+    result["seabed"] = [
+        _row(
+            "8 obstacles + 200 x 200 bathymetry, 6 waypoints, batch 40",
+            *pair(seabed_scenario(200), 40),
+        )
+    ]
     return result
 
 
@@ -108,7 +140,7 @@ def main(argv=None) -> None:
     ap.add_argument("--quick", action="store_true", help="shorter timings")
     args = ap.parse_args(argv)
     res = run(args.quick)
-    for key in ("headline", "batch", "obstacles", "waypoints"):
+    for key in ("headline", "batch", "obstacles", "waypoints", "seabed"):
         rows = res[key] if isinstance(res[key], list) else [res[key]]
         print(f"\n## {key}\n" + format_table(rows))
 

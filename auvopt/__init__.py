@@ -29,6 +29,7 @@ _EXPORTS = {
     "PolishResult": "auvopt.planning.polish",
     "PSO": "auvopt.algorithms",
     "Scenario": "auvopt.planning.scenario",
+    "Seabed": "auvopt.planning.seabed",
     "ScenarioError": "auvopt.planning.scenario",
     "simulate": "auvopt.sim",
     "Sphere": "auvopt.planning.scenario",
@@ -50,6 +51,7 @@ __all__ = [
     "PolishResult",
     "PSO",
     "Scenario",
+    "Seabed",
     "ScenarioError",
     "simulate",
     "Sphere",
@@ -78,5 +80,6 @@ if TYPE_CHECKING:
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario
+    from auvopt.planning.seabed import Seabed
     from auvopt.sim import TrackingReport, TrackingSettings, simulate
     from auvopt.vehicle import AUVModel, AUVParams

@@ -197,4 +197,6 @@ def test_arrays_are_copies():
 def test_shipped_files_are_package_data():
     root = Path(__file__).resolve().parents[1]
     assert (root / "problems" / "space1.toml").is_file()
-    assert all(p.suffix == ".toml" for p in (root / "problems").iterdir())
+    assert all(p.suffix in (".toml", ".nc") for p in (root / "problems").iterdir())
+    # the bathymetry files (issue 16) are package data too
+    assert '"auvopt.problems" = ["*.toml", "*.nc"]' in (root / "pyproject.toml").read_text()

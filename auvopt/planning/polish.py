@@ -207,12 +207,15 @@ def _build_nlp(
     hz = problem._hazards
     if hz is not None:
         bed = ca.interpolant("auvopt_seabed", "linear", [hz.gx, hz.gy], hz.gd.ravel(order="F"))
-        for s_idx in range(n_seg):
-            for k in range(int(s_idx == 0), seabed_samples):
-                p = pts[s_idx] + (k / seabed_samples) * seg[s_idx]
-                g.append(bed(ca.vertcat(p[0], p[1])) - p[2])
-                lbg.append(hz.min_altitude + seabed_slack)
-                ubg.append(ca.inf)
+        samples = [
+            pts[s_idx] + (k / seabed_samples) * seg[s_idx]
+            for s_idx in range(n_seg)
+            for k in range(int(s_idx == 0), seabed_samples)
+        ]
+        S = ca.horzcat(*samples)  # 3 x K, one vectorised interpolant call for all of them
+        g += ca.vertsplit(ca.transpose(bed.map(S.shape[1])(S[:2, :]) - S[2, :]))
+        lbg += [hz.min_altitude + seabed_slack] * S.shape[1]
+        ubg += [ca.inf] * S.shape[1]
     g_all = ca.vertcat(*g)
     nlp = {"x": x, "p": params, "f": objective, "g": g_all}
     opts = {

@@ -89,7 +89,7 @@ def test_flat_depth_and_round_trip_through_toml():
 
 def _write_nc(path, dims, coords, name, values, attrs=None):
     da = xr.DataArray(values, dims=dims, coords=coords, name=name, attrs=attrs or {})
-    da.to_dataset().to_netcdf(path)
+    da.to_dataset().to_netcdf(path, engine="scipy")
 
 
 def test_netcdf_depth_on_xy_relative_to_the_scenario_file(tmp_path):
@@ -133,6 +133,9 @@ def test_netcdf_gebco_elevation_on_lat_lon(tmp_path):
         (GRID.replace("[40.0, 40.0], [20", "[22.0, 40.0], [20"), "mission.start", "min_altitude"),
         ("[seabed]\nfile = 'missing.nc'\n", "seabed.file", "no such file"),
         ("[seabed]\ndepth = 50.0\nvariable = 'z'\n", "seabed.variable", "only allowed"),
+        (GRID.replace("45.0]]", "nan]]"), "seabed.depth", "finite"),
+        ("[seabed]\ndepth = inf\n", "seabed.depth", "finite"),
+        ("[seabed]\nfile = 'b.nc'\norigin = [95.0, 0.0]\n", "seabed.origin", "lat0"),
     ],
 )
 def test_bad_seabed_tables_name_file_key_and_value(tmp_path, extra, key, words):
@@ -166,6 +169,11 @@ def test_netcdf_with_nan_or_unknown_variable_is_rejected(tmp_path):
     _write_nc(tmp_path / "h.nc", ("x", "y"), {"x": x, "y": y}, "height", d)
     with pytest.raises(ScenarioError, match="no 'depth' or 'elevation'"):
         _scenario(BASE + '[seabed]\nfile = "h.nc"\n', tmp_path)
+    cube = np.full((2, 2, 2), 40.0)
+    _write_nc(tmp_path / "c.nc", ("x", "y", "t"), {"x": x, "y": y}, "depth", cube)
+    with pytest.raises(ScenarioError, match="dimensions") as info:
+        _scenario(BASE + '[seabed]\nfile = "c.nc"\n', tmp_path)
+    assert info.value.key == "seabed.file"
 
 
 # --- the inside-lengths ------------------------------------------------------------------------

@@ -205,15 +205,23 @@ def _segment(A, B, gx, gy, gd, min_depth, h, out, s):
             ty = (gy[j] - ay) / dy
         tn = min(max(min(tx, ty), 0.0), 1.0)
         if tn > t:
+            b00, b10, b01, b11 = gd[i, j], gd[i + 1, j], gd[i, j + 1], gd[i + 1, j + 1]
             wx, wy = gx[i + 1] - gx[i], gy[j + 1] - gy[j]
             u0, u1 = (ax - gx[i]) / wx, dx / wx
             v0, v1 = (ay - gy[j]) / wy, dy / wy
-            b00, b10, b01, b11 = gd[i, j], gd[i + 1, j], gd[i, j + 1], gd[i + 1, j + 1]
-            e, f, g = b10 - b00, b01 - b00, b00 - b10 - b01 + b11
-            c2 = -g * u1 * v1
-            c1 = dz - e * u1 - f * v1 - g * (u0 * v1 + u1 * v0)
-            c0 = az + h - b00 - e * u0 - f * v0 - g * u0 * v0
-            deep += _measure(c0, c1, c2, t, tn)
+            ua, ub = u0 + u1 * t, u0 + u1 * tn
+            va, vb = v0 + v1 * t, v0 + v1 * tn
+            in_cell = min(ua, ub) >= 0.0 and max(ua, ub) <= 1.0
+            in_cell = in_cell and min(va, vb) >= 0.0 and max(va, vb) <= 1.0
+            z_hi = az + h + max(t * dz, tn * dz)
+            # inside its cell a bilinear patch lies between its corner values: most pieces are
+            # clear of it (outside the grid the continued polynomial is not bounded so)
+            if not in_cell or z_hi > min(min(b00, b10), min(b01, b11)):
+                e, f, g = b10 - b00, b01 - b00, b00 - b10 - b01 + b11
+                c2 = -g * u1 * v1
+                c1 = dz - e * u1 - f * v1 - g * (u0 * v1 + u1 * v0)
+                c0 = az + h - b00 - e * u0 - f * v0 - g * u0 * v0
+                deep += _measure(c0, c1, c2, t, tn)
             t = tn
         if tn >= 1.0:
             break

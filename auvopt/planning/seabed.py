@@ -205,6 +205,8 @@ def read_bathymetry(path, variable: str | None = None, origin=None) -> Seabed:
                 f"variable {variable!r} has dimensions {dims}: expected (x, y) or (lat, lon)"
             )
         geographic = not (xd and yd)
+        if not geographic and origin is not None:
+            raise ValueError("is on x/y (m): seabed.origin is only for lat/lon grids")
         if geographic:
             if origin is None:
                 raise ValueError("is on lat/lon: the [seabed] table needs origin = [lat0, lon0]")
@@ -274,9 +276,6 @@ def parse_seabed_table(table, error: ErrorFn, base_dirs=()) -> Seabed:
         name = table["file"]
         if not isinstance(name, str) or not name:
             raise error("seabed.file", name, "must be a non-empty string (a NetCDF path)")
-        path = _resolve(name, base_dirs)
-        if path is None:
-            raise error("seabed.file", name, "no such file (relative paths: see the guide)")
         variable = table.get("variable")
         if variable is not None and (not isinstance(variable, str) or not variable):
             raise error("seabed.variable", variable, "must be a non-empty string")
@@ -287,6 +286,9 @@ def parse_seabed_table(table, error: ErrorFn, base_dirs=()) -> Seabed:
                 raise error("seabed.origin", origin, "must be [lat0, lon0], two finite numbers")
             if not (-90.0 < origin[0] < 90.0 and -180.0 <= origin[1] <= 360.0):
                 raise error("seabed.origin", origin, "needs lat0 in (-90, 90), lon0 in [-180, 360]")
+        path = _resolve(name, base_dirs)
+        if path is None:
+            raise error("seabed.file", name, "no such file (relative paths: see the guide)")
         try:
             return read_bathymetry(path, variable, origin)
         except ValueError as exc:

@@ -33,6 +33,7 @@ _EXPORTS = {
     "RoadmapSampling": "auvopt.planning.sampling",
     "RoadmapSettings": "auvopt.planning.roadmap",
     "Scenario": "auvopt.planning.scenario",
+    "Seabed": "auvopt.planning.seabed",
     "ScenarioError": "auvopt.planning.scenario",
     "simulate": "auvopt.sim",
     "Sphere": "auvopt.planning.scenario",
@@ -73,6 +74,7 @@ __all__ = [
     "RoadmapSampling",
     "RoadmapSettings",
     "Scenario",
+    "Seabed",
     "ScenarioError",
     "simulate",
     "Sphere",
@@ -124,5 +126,6 @@ if TYPE_CHECKING:
     from auvopt.planning.roadmap import RoadmapSettings, find_routes
     from auvopt.planning.sampling import RoadmapSampling
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario
+    from auvopt.planning.seabed import Seabed
     from auvopt.sim import TrackingReport, TrackingSettings, simulate
     from auvopt.vehicle import AUVModel, AUVParams

@@ -31,7 +31,7 @@ from auvopt.experiments.registry import (
     algorithm_keywords,
     make_algorithm,
 )
-from auvopt.planning import kernel
+from auvopt.planning import hazards, kernel
 from auvopt.planning.effort import WithinBudget
 from auvopt.planning.polish import PolishResult, polish
 from auvopt.planning.problem import AUVPathProblem, PathReport
@@ -199,6 +199,7 @@ def plan(
     else:
         problem = AUVPathProblem(scenario, encoding=encoding)
     kernel.warm_up()
+    hazards.warm_up()
     history = _History(on_generation)
     t0 = history.t0 = time.perf_counter()
     term = budget.pymoo_termination()

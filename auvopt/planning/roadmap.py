@@ -6,10 +6,12 @@ that lies off the straight line.  A sampling-based planner finds such a gap by c
 module runs OMPL's geometric planners (``ompl.geometric``: RRT-Connect, BIT*, Informed RRT*, ...)
 in the scenario's box with validity decided by auvopt's own exact geometry:
 
-- a state is valid when it is inside the space and outside every inflated obstacle;
+- a state is valid when it is inside the space and outside every inflated obstacle (and keeps the
+  scene's ``min_depth`` and ``min_altitude``);
 - a motion is valid when the straight segment between two states has zero length inside every
   inflated obstacle — the exact SPEC §4 inside length, computed by the compiled kernel of
-  :mod:`auvopt.planning.kernel` (an OMPL ``MotionValidator``, so no discretisation of motions).
+  :mod:`auvopt.planning.kernel` (an OMPL ``MotionValidator``, so no discretisation of motions) —
+  and zero length inside the surface and seabed margins (:mod:`auvopt.planning.hazards`).
 
 Routes in **distinct passages** come from planning again with the passages already found blocked
 (:func:`find_routes`): after each route, spheres are placed on its corners (where a shortened route
@@ -37,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auvopt.planning import kernel
+from auvopt.planning.hazards import hazard_lengths
 
 __all__ = [
     "PLANNERS",
@@ -126,12 +129,17 @@ def _inside_length(problem, A: np.ndarray, B: np.ndarray, extra=None) -> np.ndar
 
 
 def segments_free(problem, A, B, extra=None) -> np.ndarray:
-    """Whether each segment ``A[i] -> B[i]`` ``(N, 3)`` is inside the space and has zero length
-    inside every inflated obstacle of ``problem`` (and of ``extra`` spheres), ``(N,)`` bool."""
+    """Whether each segment ``A[i] -> B[i]`` ``(N, 3)`` is inside the space, has zero length
+    inside every inflated obstacle of ``problem`` (and of ``extra`` spheres) and, on a scene with
+    a surface or seabed margin, zero length inside those (:mod:`auvopt.planning.hazards`),
+    ``(N,)`` bool."""
     A, B = np.atleast_2d(np.asarray(A, float)), np.atleast_2d(np.asarray(B, float))
     lo, hi = problem.scenario.lower_array, problem.scenario.upper_array
-    inside = np.all((A >= lo) & (A <= hi) & (B >= lo) & (B <= hi), axis=1)
-    return inside & (_inside_length(problem, A, B, extra) <= 0.0)
+    free = np.all((A >= lo) & (A <= hi) & (B >= lo) & (B <= hi), axis=1)
+    free &= _inside_length(problem, A, B, extra) <= 0.0
+    if problem._hazards is not None:
+        free &= hazard_lengths(A, B, *problem._hazards).sum(axis=1) <= 0.0
+    return free
 
 
 # --- OMPL --------------------------------------------------------------------------------------

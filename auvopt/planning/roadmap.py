@@ -38,8 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvopt.planning import kernel
-from auvopt.planning.hazards import hazard_lengths
+from auvopt.planning import hazards, kernel
 
 __all__ = [
     "PLANNERS",
@@ -138,7 +137,7 @@ def segments_free(problem, A, B, extra=None) -> np.ndarray:
     free = np.all((A >= lo) & (A <= hi) & (B >= lo) & (B <= hi), axis=1)
     free &= _inside_length(problem, A, B, extra) <= 0.0
     if problem._hazards is not None:
-        free &= hazard_lengths(A, B, *problem._hazards).sum(axis=1) <= 0.0
+        free &= hazards.hazard_lengths(A, B, *problem._hazards).sum(axis=1) <= 0.0
     return free
 
 
@@ -260,6 +259,7 @@ def find_routes(problem, settings: RoadmapSettings | None = None) -> list[np.nda
     """
     settings = settings or RoadmapSettings()
     kernel.warm_up()  # compiled before the planners' wall-time caps start
+    hazards.warm_up()
     radius = settings.block_radius * problem.L_SE
     extra = (np.empty((0, 3)), np.empty(0))
     routes: list[np.ndarray] = []

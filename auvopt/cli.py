@@ -248,6 +248,23 @@ def cmd_study(args) -> int:
     return EXIT_OK if any(r["feasible"] for r in result.rows) else EXIT_INVALID
 
 
+# --- view --------------------------------------------------------------------------------------
+def cmd_view(args) -> int:
+    from auvopt.experiments.output import AtomicOutput
+    from auvopt.viz import figure, read_view_inputs, to_html
+
+    if not args.out.endswith((".html", ".htm")):
+        raise BadInputError(f"--out {args.out}: expected an .html file")
+    v = read_view_inputs(args.files)
+    fig = figure(v.scenario, v.plans, track=v.track, robust=v.robust)
+    with AtomicOutput() as out:
+        out.write_text(args.out, to_html(fig))
+    size = Path(args.out).stat().st_size / 1e6
+    print(f"{v.scenario.name}: {len(v.plans)} path(s){', a flight' if v.track else ''}")
+    print(f"  wrote {args.out} ({size:.1f} MB, opens offline)")
+    return EXIT_OK
+
+
 # --- parser ------------------------------------------------------------------------------------
 def _add_budget(p, default_evals=10_000):
     g = p.add_mutually_exclusive_group()
@@ -344,6 +361,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("view", help="an interactive 3D view in one self-contained HTML file")
+    p.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help="JSON written by 'auvopt plan', 'track', 'compare' (runs.json) or 'robust'; "
+        "at least one with the scenario (a plan or runs.json)",
+    )
+    p.add_argument("--out", default="view.html", help="the HTML file (default view.html)")
+    p.set_defaults(func=cmd_view)
     return ap
 
 

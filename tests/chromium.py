@@ -1,5 +1,5 @@
 """Headless Chromium (Debian's ``chromium``) driven by playwright, for the viewer's tests and
-the load-time measurement (``python tests/browser.py VIEW.html``)."""
+the load-time measurement (``python tests/chromium.py VIEW.html ...``)."""
 
 from __future__ import annotations
 

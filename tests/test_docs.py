@@ -1,0 +1,99 @@
+"""The documentation site: `mkdocs build --strict` (warnings are errors, so a broken link or a
+broken API reference fails), its generated figures and API pages, the formulas' anchors, and
+the hook that puts every docs/guide/*.md page into the nav."""
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def mkdocs_build(config: Path, site: Path):
+    return subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(config), "-d", str(site)],
+        capture_output=True, text=True, timeout=600, cwd=config.parent,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("site")
+    r = mkdocs_build(ROOT / "mkdocs.yml", out)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "WARNING" not in r.stderr
+    return out
+
+
+def test_site_builds_strict_with_api_formulas_and_generated_figures(site):
+    api = (site / "reference" / "api" / "index.html").read_text(encoding="utf-8")
+    documented = (
+        "auvopt.planning.problem.AUVPathProblem",
+        "auvopt.viz.scene3d.figure",
+        "auvopt.sim.simulate.simulate",
+        "auvopt.algorithms.improved_spso.ImprovedSPSO",
+    )
+    for name in documented:
+        assert f'id="{name}"' in api, name
+    formulas = (site / "reference" / "formulas" / "index.html").read_text(encoding="utf-8")
+    for n in range(1, 12):
+        assert f'id="spec-{n}"' in formulas
+    from auvopt.planning.scenario import shipped_scenarios
+
+    for name in shipped_scenarios():
+        png = (site / "guide" / "figures" / f"scene_{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    for page in ("benchmarks/report", "results/space1/table", "studies/improved_spso_defaults"):
+        assert (site / page / "index.html").is_file(), page
+
+
+def test_extend_guide_nav_adds_unnamed_guide_pages_in_order():
+    sys.path.insert(0, str(ROOT))
+    try:
+        from docs_hooks import extend_guide_nav
+    finally:
+        sys.path.remove(str(ROOT))
+    nav = [{"Home": "index.md"}, {"User guide": [{"Plan": "guide/plan.md"}]}]
+    out = extend_guide_nav(nav, ["guide/zeta.md", "guide/plan.md", "guide/alpha.md"])
+    assert out[1]["User guide"] == [{"Plan": "guide/plan.md"}, "guide/alpha.md", "guide/zeta.md"]
+    assert extend_guide_nav([{"Home": "index.md"}], ["guide/a.md"])[-1] == {
+        "User guide": ["guide/a.md"]
+    }
+
+
+def _mini_site(tmp_path: Path, extra_page: str) -> Path:
+    docs = tmp_path / "docs"
+    (docs / "guide").mkdir(parents=True)
+    (docs / "index.md").write_text("# Home\n\nSee [plan](guide/plan.md).\n")
+    (docs / "guide" / "plan.md").write_text("# Plan\n")
+    (docs / "guide" / "seabed.md").write_text(extra_page)
+    config = tmp_path / "mkdocs.yml"
+    hooks = (ROOT / "docs_hooks.py").as_posix()
+    config.write_text(
+        textwrap.dedent(
+            f"""\
+            site_name: t
+            hooks: [{hooks}]
+            nav:
+              - Home: index.md
+              - User guide:
+                  - Plan: guide/plan.md
+            """
+        )
+    )
+    return config
+
+
+def test_a_new_guide_page_joins_the_nav_and_a_broken_link_fails_the_build(tmp_path):
+    config = _mini_site(tmp_path / "ok", "# Seabed\n\nBack to [plan](plan.md).\n")
+    r = mkdocs_build(config, tmp_path / "ok" / "site")
+    assert r.returncode == 0, r.stderr[-2000:]
+    home = (tmp_path / "ok" / "site" / "index.html").read_text(encoding="utf-8")
+    assert 'href="guide/seabed/"' in home  # in the nav without naming it in mkdocs.yml
+    config = _mini_site(tmp_path / "bad", "# Seabed\n\nSee [missing](nowhere.md).\n")
+    r = mkdocs_build(config, tmp_path / "bad" / "site")
+    assert r.returncode != 0
+    assert "nowhere.md" in r.stderr

@@ -95,8 +95,8 @@ def test_figure_traces_depth_down_and_time_slider(space1_flight):
     np.testing.assert_allclose(by["my plan"].x, W[:, 0])
     x, y, z = W[1]
     assert f"x = {x:.2f} m, y = {y:.2f} m, z = {z:.2f} m" in by["my plan"].text[1]
-    # 8 obstacles: 5 spheres of 18*10 vertices, 3 boxes of 8
-    assert len(by["spheres"].x) == 5 * 180 and len(by["boxes"].x) == 3 * 8
+    # 8 obstacles: 5 spheres of 20*12 vertices, 3 boxes of 8
+    assert len(by["spheres"].x) == 5 * 240 and len(by["boxes"].x) == 3 * 8
     # the slider moves the vehicle to the flown positions at the frames' times
     assert len(fig.frames) == N_FRAMES == len(fig.layout.sliders[0].steps)
     vehicle_index = names.index("vehicle")

@@ -28,7 +28,10 @@ __all__ = ["figure", "nearest_obstacle_points", "to_html", "waypoint_labels"]
 SPHERE_COLOR = "#8c8c8c"
 BOX_COLOR = "#a0703c"
 MARGIN_COLOR = "#f2b880"
-PATH_COLORS = ("#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#17becf", "#e377c2", "#bcbd22")
+PATH_COLORS = (
+    "#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#17becf",
+    "#e377c2", "#bcbd22", "#ff7f0e", "#8c564b", "#7f7f7f",
+)  # fmt: skip
 MAX_TRAJECTORY_POINTS = 2000
 """The flown trajectory is drawn through at most this many samples (evenly spaced in time)."""
 N_FRAMES = 120
@@ -37,7 +40,7 @@ DIV_ID = "auvopt-view"
 """The id of the plotly graph ``div`` in the HTML page."""
 
 
-def _sphere_mesh(centers, radii, n_u=18, n_v=10):
+def _sphere_mesh(centers, radii, n_u=20, n_v=12):
     """Vertices and triangles of UV spheres, all in one mesh (vectorised over the spheres)."""
     u = np.linspace(0.0, 2 * np.pi, n_u, endpoint=False)
     v = np.linspace(0.0, np.pi, n_v)
@@ -242,6 +245,7 @@ def _clearance_trace(points, sc: Scenario, label: str, color: str, legendgroup: 
         line=dict(color=color, width=4, dash="dot"),
         name=f"smallest clearance: {label}",
         legendgroup=legendgroup,
+        showlegend=False,
         hovertext=[
             f"smallest clearance of {label}: {dist[k]:.2f} m<br>"
             f"at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m",
@@ -411,7 +415,10 @@ def figure(
         plans = {f"path {k + 1}": W for k, W in enumerate(plans)}
     traces = [_space_trace(sc), *_obstacle_traces(sc, margin)]
     s, g = sc.start_array, sc.goal_array
-    for name, p, color, symbol in (("start", s, "#00a000", "diamond"), ("goal", g, "#e00000", "x")):
+    for name, p, color, symbol in (
+        ("start", s, "#00a000", "diamond"),
+        ("goal", g, "#e00000", "square"),
+    ):
         traces.append(
             go.Scatter3d(
                 x=[p[0]],
@@ -450,8 +457,9 @@ def figure(
             aspectmode="manual",
             aspectratio=dict(x=ratio[0], y=ratio[1], z=ratio[2]),
             camera=dict(eye=dict(x=-1.1, y=-1.5, z=0.9)),
+            domain=dict(x=[0.22, 0.94], y=[0.0, 1.0]),
         ),
-        legend=dict(x=0.0, y=0.95, bgcolor="rgba(255,255,255,0.7)", groupclick="toggleitem"),
+        legend=dict(x=0.0, y=0.95, bgcolor="rgba(255,255,255,0.7)", groupclick="togglegroup"),
         margin=dict(l=0, r=0, t=50, b=0),
         sliders=sliders,
         hoverlabel=dict(align="left"),

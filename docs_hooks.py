@@ -4,15 +4,22 @@
   the nav does not name, in file-name order, so a new guide page appears without editing
   ``mkdocs.yml``.
 - ``on_files``: the figures of the guide are drawn by auvopt's own code at build time
-  (:data:`FIGURES`), never pasted: ``guide/figures/scene_<name>.png`` for every shipped scenario.
+  (:func:`figures`), never pasted: ``guide/figures/scene_<name>.png`` for every shipped scenario.
+- ``on_page_content``: in the API reference, every section pointer ``§N`` (or ``§N–M``) of a
+  docstring becomes a link to section N of the formulas page (anchor ``spec-N``).
 """
 
 from __future__ import annotations
 
 import io
+import posixpath
+import re
 from pathlib import Path
 
 GUIDE_SECTION = "User guide"
+API_PAGE = "reference/api.md"
+FORMULAS_PAGE = "reference/formulas.md"
+SECTION = re.compile(r"(?<![\w#-])§(\d+)((?:[–-]\d+)?)")
 
 
 def _named_pages(nav) -> set[str]:
@@ -72,3 +79,22 @@ def on_files(files, config):
     for uri, content in figures().items():
         files.append(File.generated(config, uri, content=content))
     return files
+
+
+def link_sections(html: str, formulas_url: str) -> str:
+    """``html`` with every ``§N`` / ``§N–M`` outside a tag linked to ``formulas_url#spec-N``."""
+    parts = re.split(r"(<[^>]*>)", html)  # text and tags alternate; only text is rewritten
+    for k in range(0, len(parts), 2):
+        parts[k] = SECTION.sub(
+            lambda m: f'<a href="{formulas_url}#spec-{m.group(1)}">§{m.group(1)}{m.group(2)}</a>',
+            parts[k],
+        )
+    return "".join(parts)
+
+
+def on_page_content(html, page, config, files):
+    if page.file.src_uri != API_PAGE:
+        return html
+    here = posixpath.dirname(page.url.rstrip("/") + "/")
+    target = files.get_file_from_path(FORMULAS_PAGE).url
+    return link_sections(html, posixpath.relpath(target, here or ".") + "/")

@@ -32,7 +32,7 @@ PATH_COLORS = (
     "#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#17becf",
     "#e377c2", "#bcbd22", "#ff7f0e", "#8c564b", "#7f7f7f",
 )  # fmt: skip
-MAX_TRAJECTORY_POINTS = 2000
+MAX_TRAJECTORY_POINTS = 1000
 """The flown trajectory is drawn through at most this many samples (evenly spaced in time)."""
 N_FRAMES = 120
 """Positions of the time slider."""

@@ -1,6 +1,6 @@
 """auvopt: safe, short, smooth 3D AUV path planning as a pymoo plugin, verified by CasADi tracking.
 
-See §11 for the stable public names re-exported here.  They are imported on first use
+See SPEC §11 for the stable public names re-exported here.  They are imported on first use
 (PEP 562), so that ``import auvopt.cli`` starts fast and a Ctrl-C during start-up is handled by
 the command line like any other.
 """

@@ -1,4 +1,4 @@
-"""The ``auvopt`` command line (§11): plan, track, compare, study, bench.
+"""The ``auvopt`` command line (SPEC §11): plan, track, compare, study, bench.
 
 Exit status: 0 success; 2 bad input (one line on stderr, no traceback); 3 the run completed but its
 result is not valid (no feasible path; a tracked path not verified); 1 anything else.
@@ -306,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
     p.set_defaults(func=cmd_track)
 
-    p = sub.add_parser("compare", help="the paper's comparison of planners")
+    p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
     p.add_argument("scenario")
     p.add_argument("--runs", type=_positive_int, default=8, help="runs per algorithm (8)")
     p.add_argument(
@@ -357,7 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_study)
 
-    p = sub.add_parser("bench", help="the benchmark suite, ratios against peers")
+    p = sub.add_parser("bench", help="the benchmark suite, ratios against peers (issue 7)")
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
     p.set_defaults(func=cmd_bench)

@@ -1,4 +1,4 @@
-"""The command line in subprocesses (§11)."""
+"""The command line in subprocesses (SPEC §11, issue 5)."""
 
 import json
 import math
@@ -210,7 +210,7 @@ def test_default_planner_path_passes_independent_check_and_tracking(tmp_path, na
     assert inside
     assert turn <= mission.get("max_turn_deg", 60) + 1e-6
     assert pitch <= mission.get("max_pitch_deg", 30) + 1e-6
-    # and the vehicle flies it: goal reached, no obstacle touched, inside the space (§9)
+    # and the vehicle flies it: goal reached, no obstacle touched, inside the space (SPEC §9)
     t = auvopt("track", tmp_path / "plan.json")
     assert t.returncode == 0, t.stdout + t.stderr
     assert json.loads((tmp_path / "track.json").read_text())["verified"]

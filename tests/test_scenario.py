@@ -1,4 +1,4 @@
-"""Scenario loading and validation (§2)."""
+"""Scenario loading and validation (SPEC §2)."""
 
 import math
 import subprocess

@@ -1,4 +1,4 @@
-"""Common pymoo plumbing of the swarm optimisers (§5).
+"""Common pymoo plumbing of the swarm optimisers (SPEC §5).
 
 :class:`SwarmAlgorithm` is a :class:`pymoo.core.algorithm.Algorithm` that keeps the personal
 bests in ``self.pop`` (so ``res.X``, ``res.F``, ``res.opt`` and pymoo's feasibility handling work),
@@ -96,7 +96,7 @@ class BatchEvaluator(Evaluator):
 
 
 class SwarmAlgorithm(Algorithm):
-    """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (§5).
+    """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (SPEC §5).
 
     Subclasses set ``self.params`` (a frozen, validated dataclass with at least ``pop_size``) before
     calling this constructor and implement :meth:`_initial_velocity`, :meth:`_coefficients` and

@@ -1,12 +1,12 @@
-"""Two-stage planner: a global swarm search, then the CasADi/IPOPT polish of its best.
+"""Two-stage planner: a global swarm search, then the CasADi/IPOPT polish of its best (issue 8).
 
 ``minimize(problem, Hybrid(), ("n_evals", 10000), seed=1)`` runs the inner algorithm
 (:class:`~auvopt.algorithms.ImprovedSPSO` by default) on the evaluation budget minus what the
 polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.polish` on the
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
-ranked by Deb's rules (§5), and on ``line_starts`` deterministic starts near the straight
+ranked by Deb's rules (SPEC §5), and on ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (IPOPT tolerance :data:`FIRST_PASS_TOL`) — then
-refines the best of these by the exact §4 evaluation (tolerance :data:`REFINE_TOL`) and
+refines the best of these by the exact SPEC §4 evaluation (tolerance :data:`REFINE_TOL`) and
 returns it.  The polish is deterministic, so a run is reproducible from its seed.
 """
 

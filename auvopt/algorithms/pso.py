@@ -1,4 +1,4 @@
-"""Classic inertia-weight, global-best PSO (§5).
+"""Classic inertia-weight, global-best PSO (SPEC §5).
 
 ``v <- w v + c1 r1 (p - x) + c2 r2 (g - x)``, ``|v_d| <= 0.2 (ub_d - lb_d)``, ``x <- x + v``;
 ``w`` falls linearly from 0.9 to 0.4 over the run, ``c1 = c2 = 2``; a coordinate leaving the bounds
@@ -21,7 +21,7 @@ __all__ = ["PSO", "PSOParams"]
 
 @dataclass(frozen=True)
 class PSOParams:
-    """Validated parameters of :class:`PSO` (§5 defaults)."""
+    """Validated parameters of :class:`PSO` (SPEC §5 defaults)."""
 
     pop_size: int = 40
     w_start: float = 0.9
@@ -44,7 +44,7 @@ class PSOParams:
 
 
 class PSO(SwarmAlgorithm):
-    """Classic PSO with a linearly decreasing inertia weight and a global-best topology (§5).
+    """Classic PSO with a linearly decreasing inertia weight and a global-best topology (SPEC §5).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Standard PSO 2011 (Clerc 2011; §5), and the update path it shares with ImprovedSPSO.
+"""Standard PSO 2011 (Clerc 2011; SPEC §5), and the update path it shares with ImprovedSPSO.
 
 Normalised space ``[0, 1]^D``; ``x ~ U(0, 1)``, ``v ~ U(-x, 1 - x)``; adaptive random topology
 (each particle informs itself and K random particles; links redrawn after an iteration without
@@ -35,7 +35,7 @@ HYPERSPHERE_CHOICES = ("clerc", "uniform")
 
 @dataclass(frozen=True)
 class SPSO2011Params:
-    """Validated parameters of :class:`SPSO2011` (§5 defaults)."""
+    """Validated parameters of :class:`SPSO2011` (SPEC §5 defaults)."""
 
     pop_size: int = 40
     K: int = 3
@@ -52,7 +52,7 @@ class SPSO2011Params:
 
 
 class SPSOCore(SwarmAlgorithm):
-    """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, §5).
+    """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, SPEC §5).
 
     ``self.params`` must provide ``pop_size``, ``K`` and ``hypersphere``.
     """
@@ -77,7 +77,7 @@ class SPSOCore(SwarmAlgorithm):
 
 
 class SPSO2011(SPSOCore):
-    """Clerc's Standard PSO 2011 as a pymoo algorithm (§5).
+    """Clerc's Standard PSO 2011 as a pymoo algorithm (SPEC §5).
 
     Parameters
     ----------

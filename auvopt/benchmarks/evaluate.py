@@ -1,4 +1,4 @@
-"""Benchmark of ``AUVPathProblem._evaluate`` (§4): compiled kernel vs the numpy reference.
+"""Benchmark of ``AUVPathProblem._evaluate`` (SPEC §4): compiled kernel vs the numpy reference.
 
 Both peers are measured in the same run on the same populations; every figure is printed as
 paths per second and as the kernel's speed-up over the plain vectorised numpy implementation

@@ -1,4 +1,4 @@
-"""Quality at equal budget: every planner on every shipped scenario over 8+ seeds.
+"""Quality at equal budget (issue 7): every planner on every shipped scenario over 8+ seeds.
 
 Each run is :func:`auvopt.experiments.runner.plan` (the same code as ``auvopt plan``), so the
 numbers are what a user gets.  Per scenario and algorithm: feasible rate, mean / median / best
@@ -31,8 +31,8 @@ __all__ = ["run"]
 REFERENCE = "pymoo-pso"
 
 VARIANTS = {"improved-spso (SPEC defaults)": ("improved-spso", SPEC_DEFAULTS)}
-"""Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as §5 had it before the
-re-tuning (see :data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`)."""
+"""Extra rows: a label -> (algorithm, parameters); ImprovedSPSO as SPEC §5 had it before the
+issue-3 re-tuning (see :data:`auvopt.algorithms.improved_spso.SPEC_DEFAULTS`)."""
 
 
 def _pyswarms_run(problem: AUVPathProblem, pop_size: int, n_evals: int, seed: int):

@@ -1,4 +1,4 @@
-"""Benchmark of the closed-loop verification (§9): the space1 mission, ~450 s at dt = 0.05 s.
+"""Benchmark of the closed-loop verification (SPEC §9): the space1 mission, ~450 s at dt = 0.05 s.
 
 Peers measured in the same run, on the same closed loop (model, guidance, controller, switching):
 

@@ -1,4 +1,4 @@
-"""Tracking figures of a closed-loop verification run (the paper's Figures 6 and 7, §10).
+"""Tracking figures of a closed-loop verification run (the paper's Figures 6 and 7, SPEC §10).
 
 Every function takes a :class:`~auvopt.sim.TrackingReport` (and, where obstacles are drawn, an
 optional :class:`~auvopt.planning.scenario.Scenario`) and returns a matplotlib ``Figure`` built

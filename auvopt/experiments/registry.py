@@ -1,4 +1,4 @@
-"""The planners the command line and the experiments know by name (§10–11).
+"""The planners the command line and the experiments know by name (SPEC §10–11).
 
 ``make_algorithm(name, pop_size=40, **params)`` builds a fresh pymoo ``Algorithm``; ``params`` are
 the algorithm's own keywords, checked against its signature so a typo is an error, not a silently
@@ -40,7 +40,7 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
 """Name -> pymoo Algorithm class; every one takes ``pop_size`` (CMA-ES as its population)."""
 
 DEFAULT_ALGORITHM = "hybrid"
-"""The best planner the project has: ImprovedSPSO, then a CasADi/IPOPT polish."""
+"""The best planner the project has (issue 8): ImprovedSPSO, then a CasADi/IPOPT polish."""
 
 PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de", "cmaes")
 """The paper's three swarms and pymoo's baselines."""

@@ -1,4 +1,4 @@
-"""The paper's Table 2 (§10): per algorithm over R runs — shortest and mean path length,
+"""The paper's Table 2 (SPEC §10): per algorithm over R runs — shortest and mean path length,
 mean / best / median fitness, feasible rate, mean planning time, and whether the final fitness
 differs significantly from ImprovedSPSO's (two-sided Wilcoxon rank-sum / Mann–Whitney U)."""
 

@@ -1,4 +1,4 @@
-"""Path geometry of §3–4 in plain numpy: the readable reference implementation.
+"""Path geometry of SPEC §3–4 in plain numpy: the readable reference implementation.
 
 Everything is vectorised over a population of paths and over segments and obstacles
 (broadcasting, no Python loop).  The fast compiled kernel in :mod:`auvopt.planning.kernel`
@@ -27,11 +27,11 @@ __all__ = [
 ]
 
 FEASIBILITY_TOL = 1e-9
-"""A path is feasible when its total violation V is at most this (§4), everywhere."""
+"""A path is feasible when its total violation V is at most this (SPEC §4), everywhere."""
 
 
 class PathTerms(NamedTuple):
-    """Raw per-path terms of §4 (each of shape ``(N,)``)."""
+    """Raw per-path terms of SPEC §4 (each of shape ``(N,)``)."""
 
     length: np.ndarray
     """L = sum of segment lengths (m)."""
@@ -109,7 +109,7 @@ def segment_angles(W):
 
 
 def path_terms(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) -> PathTerms:
-    """All raw §4 terms for a population of paths ``W`` ``(N, n + 2, 3)``.
+    """All raw SPEC §4 terms for a population of paths ``W`` ``(N, n + 2, 3)``.
 
     Obstacles are given already inflated by the safety margin.
     """

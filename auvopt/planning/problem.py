@@ -1,4 +1,4 @@
-"""The 3D AUV path-planning problem as a pymoo ``Problem`` (§3–4, §11).
+"""The 3D AUV path-planning problem as a pymoo ``Problem`` (SPEC §3–4, §11).
 
 One class, three forms:
 
@@ -34,7 +34,7 @@ BACKENDS = ("numba", "numpy")
 
 @dataclass(frozen=True)
 class PathReport:
-    """Every §4 term of one path (see :meth:`AUVPathProblem.report`)."""
+    """Every SPEC §4 term of one path (see :meth:`AUVPathProblem.report`)."""
 
     F: float
     """This form's scalar fitness (the penalty fitness for the multi-objective form)."""
@@ -66,7 +66,7 @@ class PathReport:
 
 
 class AUVPathProblem(Problem):
-    """The AUV path-planning problem of a scenario (§4).
+    """The AUV path-planning problem of a scenario (SPEC §4).
 
     Parameters
     ----------
@@ -83,7 +83,7 @@ class AUVPathProblem(Problem):
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
 
-    The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (§3), bounded by the space.
+    The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
     """
 
     def __init__(
@@ -128,7 +128,7 @@ class AUVPathProblem(Problem):
             xu=np.tile(scenario.upper_array, n),
         )
 
-    # --- encoding (§3) ------------------------------------------------------------------
+    # --- encoding (SPEC §3) ------------------------------------------------------------------
     def decode_population(self, X) -> np.ndarray:
         """``(N, 3n)`` decision vectors -> ``(N, n + 2, 3)`` waypoints, start and goal included."""
         X = np.asarray(X, dtype=float)
@@ -158,9 +158,9 @@ class AUVPathProblem(Problem):
             raise ValueError(f"waypoints have shape {P.shape}: expected ({n + 2}, 3) or ({n}, 3)")
         return P.reshape(-1).copy()
 
-    # --- evaluation (§4) ----------------------------------------------------------------
+    # --- evaluation (SPEC §4) ----------------------------------------------------------------
     def terms(self, X) -> dict[str, np.ndarray]:
-        """Every §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
+        """Every SPEC §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
         W = self.decode_population(X)
         (sc, sr), (blo, bhi) = self._spheres, self._boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
@@ -219,7 +219,7 @@ class AUVPathProblem(Problem):
         return t["weighted"] if self.form == "constrained" else t["penalty"]
 
     def report(self, x) -> PathReport:
-        """Every §4 term of one solution ``x`` ``(3n,)``, by the code of ``_evaluate``."""
+        """Every SPEC §4 term of one solution ``x`` ``(3n,)``, by the code of ``_evaluate``."""
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_var,):
             raise ValueError(f"x has shape {x.shape}: expected ({self.n_var},)")

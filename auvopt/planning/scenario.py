@@ -1,11 +1,11 @@
-"""Scenario files: the space, the mission and the obstacles (§2).
+"""Scenario files: the space, the mission and the obstacles (SPEC §2).
 
 A scenario is one TOML file.  :func:`load_scenario` accepts a path or the bare name of a
 shipped scenario (``"space1"``), validates every key and returns a frozen :class:`Scenario`.
 Every problem with a file raises :class:`ScenarioError` naming the file, the key and the value;
 nothing is half-loaded.
 
-Frames and units (§1): NED, ``z`` down (depth), metres; angles are radians in the code and
+Frames and units (SPEC §1): NED, ``z`` down (depth), metres; angles are radians in the code and
 degrees in the file only where a key ends in ``_deg``.
 """
 
@@ -53,7 +53,7 @@ class Sphere:
     radius: float
 
     def inflated(self, margin: float) -> Sphere:
-        """The sphere grown by ``margin`` (m): radius + margin (§2)."""
+        """The sphere grown by ``margin`` (m): radius + margin (SPEC §2)."""
         return Sphere(self.center, self.radius + margin)
 
 
@@ -65,7 +65,7 @@ class Box:
     upper: tuple[float, float, float]
 
     def inflated(self, margin: float) -> Box:
-        """The box with every face moved outward by ``margin`` (m), sharp corners (§2)."""
+        """The box with every face moved outward by ``margin`` (m), sharp corners (SPEC §2)."""
         return Box(
             tuple(v - margin for v in self.lower),
             tuple(v + margin for v in self.upper),
@@ -74,7 +74,7 @@ class Box:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated planning scenario (§2).
+    """A validated planning scenario (SPEC §2).
 
     Attributes are plain floats/tuples so the object is hashable and picklable; the ``*_array``
     properties give the obstacle data as numpy arrays for vectorised kernels.
@@ -168,7 +168,7 @@ def shipped_scenarios() -> list[str]:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a scenario by file path or by the bare name of a shipped one (§2, §11).
+    """Load a scenario by file path or by the bare name of a shipped one (SPEC §2, §11).
 
     Raises :class:`ScenarioError` (a ``ValueError``) naming the file, key and value when the
     file is missing or invalid.

@@ -1,4 +1,4 @@
-"""Settings of the closed-loop verification (§7–9), one validated frozen dataclass."""
+"""Settings of the closed-loop verification (SPEC §7–9), one validated frozen dataclass."""
 
 from __future__ import annotations
 
@@ -33,35 +33,35 @@ class TrackingSettings:
     """
 
     k_u: float = 0.5
-    """Surge-speed error gain (1/s), §8."""
+    """Surge-speed error gain (1/s), SPEC §8."""
     k_q: float = 2.0
-    """Pitch-rate error gain (1/s), §8."""
+    """Pitch-rate error gain (1/s), SPEC §8."""
     k_r: float = 2.0
-    """Yaw-rate error gain (1/s), §8."""
+    """Yaw-rate error gain (1/s), SPEC §8."""
     k_psi: float = 0.6
-    """Heading guidance gain k_ψ (1/s), §7."""
+    """Heading guidance gain k_ψ (1/s), SPEC §7."""
     k_theta: float = 0.6
-    """Pitch guidance gain k_θ (1/s), §7."""
+    """Pitch guidance gain k_θ (1/s), SPEC §7."""
     delta_h: float = 15.0
-    """Horizontal lookahead distance Δ_h (m), §7."""
+    """Horizontal lookahead distance Δ_h (m), SPEC §7."""
     delta_v: float = 15.0
-    """Vertical lookahead distance Δ_v (m), §7."""
+    """Vertical lookahead distance Δ_v (m), SPEC §7."""
     R_acc: float = 8.0
-    """Acceptance radius R_acc for switching and for the goal (m), §7."""
+    """Acceptance radius R_acc for switching and for the goal (m), SPEC §7."""
     dt: float = 0.05
-    """Fixed RK4 step (s), §9."""
+    """Fixed RK4 step (s), SPEC §9."""
     u_d: float = 1.5
-    """Desired surge speed (m/s), §6."""
+    """Desired surge speed (m/s), SPEC §6."""
     t_max_factor: float = 3.0
-    """The run stops at t_max = t_max_factor · L / u_d (s) if the goal is not reached, §9."""
+    """The run stops at t_max = t_max_factor · L / u_d (s) if the goal is not reached, SPEC §9."""
     tau_u_max: float = TAU_U_MAX
-    """Surge force limit (N), §6."""
+    """Surge force limit (N), SPEC §6."""
     tau_q_max: float = TAU_Q_MAX
-    """Pitch moment limit (N·m), §6."""
+    """Pitch moment limit (N·m), SPEC §6."""
     tau_r_max: float = TAU_R_MAX
-    """Yaw moment limit (N·m), §6."""
+    """Yaw moment limit (N·m), SPEC §6."""
     vehicle: AUVParams = field(default_factory=AUVParams)
-    """Vehicle parameters of the simulated model, §6."""
+    """Vehicle parameters of the simulated model, SPEC §6."""
     chunk: int = 1000
     """RK4 steps integrated per call of the generated integrator (a horizon)."""
     backend: str = "auto"

@@ -1,4 +1,4 @@
-"""Closed-loop verification of a planned path: :func:`simulate` (§9, §11)."""
+"""Closed-loop verification of a planned path: :func:`simulate` (SPEC §9, §11)."""
 
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ def _check_x0(x0) -> np.ndarray:
 
 
 def initial_state(waypoints: np.ndarray) -> np.ndarray:
-    """§6 initial state: at the start, pointing at the first waypoint, at rest."""
+    """SPEC §6 initial state: at the start, pointing at the first waypoint, at rest."""
     W = np.asarray(waypoints, dtype=float)
     alpha, beta = segment_angles(W[0], W[1])
     x0 = np.zeros(N_STATES)
@@ -132,7 +132,7 @@ def _resolve_scenario(scenario):
 
 
 def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -> TrackingReport:
-    """Fly the planned polyline in closed loop and report whether it is verified (§9).
+    """Fly the planned polyline in closed loop and report whether it is verified (SPEC §9).
 
     Parameters
     ----------
@@ -145,7 +145,7 @@ def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -
     settings : TrackingSettings, optional
         Defaults to ``TrackingSettings()``.
     x0 : array_like, shape (10,), optional
-        Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (§6).
+        Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (SPEC §6).
     **overrides
         Fields of :class:`TrackingSettings` to replace (an unknown name raises
         :class:`~auvopt.sim.settings.SettingsError`).

@@ -82,13 +82,17 @@ def on_files(files, config):
 
 
 def link_sections(html: str, formulas_url: str) -> str:
-    """``html`` with every ``§N`` / ``§N–M`` outside a tag linked to ``formulas_url#spec-N``."""
+    """``html`` with every ``§N`` / ``§N–M`` of its text (not in a tag, not already in a link)
+    linked to ``formulas_url#spec-N``."""
     parts = re.split(r"(<[^>]*>)", html)  # text and tags alternate; only text is rewritten
-    for k in range(0, len(parts), 2):
-        parts[k] = SECTION.sub(
-            lambda m: f'<a href="{formulas_url}#spec-{m.group(1)}">§{m.group(1)}{m.group(2)}</a>',
-            parts[k],
-        )
+    in_link = 0
+    for k, part in enumerate(parts):
+        if k % 2:
+            in_link += bool(re.match(r"<a[\s>]", part)) - bool(re.match(r"</a\s*>", part))
+        elif not in_link:
+            parts[k] = SECTION.sub(
+                lambda m: f'<a href="{formulas_url}#spec-{m[1]}">§{m[1]}{m[2]}</a>', part
+            )
     return "".join(parts)
 
 

@@ -2,6 +2,7 @@
 broken API reference fails), its generated figures and API pages, the formulas' anchors, and
 the hook that puts every docs/guide/*.md page into the nav."""
 
+import re
 import subprocess
 import sys
 import textwrap
@@ -50,12 +51,31 @@ def test_site_builds_strict_with_api_formulas_and_generated_figures(site):
         assert (site / page / "index.html").is_file(), page
 
 
-def test_extend_guide_nav_adds_unnamed_guide_pages_in_order():
+def hooks():
     sys.path.insert(0, str(ROOT))
     try:
-        from docs_hooks import extend_guide_nav
+        import docs_hooks
     finally:
         sys.path.remove(str(ROOT))
+    return docs_hooks
+
+
+def test_api_reference_links_section_pointers_to_the_formulas_anchors(site):
+    api = (site / "reference" / "api" / "index.html").read_text(encoding="utf-8")
+    formulas = (site / "reference" / "formulas" / "index.html").read_text(encoding="utf-8")
+    targets = re.findall(r'<a href="\.\./formulas/#(spec-\d+)">§', api)
+    assert len(targets) > 50  # the docstrings cite many sections
+    assert all(f'id="{t}"' in formulas for t in set(targets))
+    html = '<p>see §4 and §3–4, <code>x</code> <a href="a#b">§2</a> id="x§5"</p>'
+    out = hooks().link_sections(html, "../formulas/")
+    assert '<a href="../formulas/#spec-4">§4</a>' in out
+    assert '<a href="../formulas/#spec-3">§3–4</a>' in out
+    assert out.count("<a ") == 3 and '<a href="a#b">§2</a>' in out  # no link inside a link
+    assert 'id="x§5"' in out
+
+
+def test_extend_guide_nav_adds_unnamed_guide_pages_in_order():
+    extend_guide_nav = hooks().extend_guide_nav
     nav = [{"Home": "index.md"}, {"User guide": [{"Plan": "guide/plan.md"}]}]
     out = extend_guide_nav(nav, ["guide/zeta.md", "guide/plan.md", "guide/alpha.md"])
     assert out[1]["User guide"] == [{"Plan": "guide/plan.md"}, "guide/alpha.md", "guide/zeta.md"]

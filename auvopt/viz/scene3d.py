@@ -8,9 +8,9 @@ Traces, by name (the browser tests read them): ``space`` (the box's edges), ``sp
 ``boxes``, ``safety margin (M m)`` (the inflated shells, hidden until toggled in the legend),
 ``start``, ``goal``, one trace per planned path (its label; hover a waypoint for its index,
 coordinates, heading change and the pitch of the segments at it), ``smallest clearance: LABEL``
-per path, and with a flight ``flown trajectory`` (coloured by the cross-track error),
-``smallest clearance: flown`` and ``vehicle`` (moved by the time slider); with a robustness
-record ``sampled flights`` (see :mod:`auvopt.viz.inputs` for its shape).
+per path (shown and hidden with its path), and with a flight ``flown trajectory`` (coloured by
+the cross-track error), ``smallest clearance: flown`` and ``vehicle`` (moved by the time
+slider); with a robustness record ``sampled flights`` (see :mod:`auvopt.viz.inputs`).
 """
 
 from __future__ import annotations

@@ -1,0 +1,192 @@
+"""Generated scenes (issue 12 item 5) and the shipped wall / swall scenes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from auvopt.planning.generate import KINDS, SceneOptionError, SceneOptions, generate_scene
+from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import Scenario, load_scenario
+
+options_st = st.builds(
+    SceneOptions,
+    kind=st.sampled_from(KINDS),
+    size=st.tuples(st.floats(300, 900), st.floats(250, 800), st.floats(40, 150)),  # fmt: skip
+    difficulty=st.floats(0, 1),
+)
+seed_st = st.integers(0, 2**32 - 1)
+
+
+def _inside_depth(scenario: Scenario, points: np.ndarray) -> np.ndarray:
+    """How deep each point lies inside the union of inflated obstacles (m; <= 0 outside),
+    computed here from the obstacle list, independently of the planning kernels."""
+    m = scenario.safety_margin
+    depth = np.full(len(points), -np.inf)
+    for s in scenario.spheres:
+        depth = np.maximum(depth, s.radius + m - np.linalg.norm(points - s.center, axis=1))
+    for b in scenario.boxes:
+        lo, hi = np.array(b.lower) - m, np.array(b.upper) + m
+        depth = np.maximum(depth, np.min(np.minimum(points - lo, hi - points), axis=1))
+    return depth
+
+
+def _dense(P: np.ndarray, step: float = 0.25) -> np.ndarray:
+    """Points every ``step`` metres along the polyline ``P`` (its corners included)."""
+    out = [P[:1]]
+    for a, b in zip(P[:-1], P[1:], strict=True):
+        k = max(2, math.ceil(np.linalg.norm(b - a) / step) + 1)
+        out.append(a + np.linspace(0, 1, k)[1:, None] * (b - a))
+    return np.concatenate(out)
+
+
+def _angles(P: np.ndarray) -> tuple[float, float]:
+    """Largest heading change and largest |pitch| (degrees) of the polyline ``P``."""
+    d = np.diff(P, axis=0)
+    psi = np.arctan2(d[:, 1], d[:, 0])
+    theta = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))
+    turn = np.abs((np.diff(psi) + np.pi) % (2 * np.pi) - np.pi)
+    return math.degrees(turn.max()), math.degrees(np.abs(theta).max())
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(options=options_st, seed=seed_st)
+def test_every_generated_scene_loads_and_is_reproducible(options, seed, tmp_path_factory):
+    g = generate_scene(options, seed)
+    text = g.to_toml()
+    assert Scenario.from_toml(text) == g.scenario
+    path = tmp_path_factory.mktemp("scene") / "scene.toml"
+    path.write_text(text, encoding="utf-8")
+    assert load_scenario(path) == g.scenario
+    again = generate_scene(options, seed)
+    assert again.to_toml() == text
+    assert (again.witness is None) == (g.witness is None)
+    if g.witness is not None:
+        np.testing.assert_array_equal(again.witness, g.witness)
+    other = generate_scene(options, seed, attempt=1)
+    assert other.to_toml() != text
+    sc = g.scenario
+    assert sc.n_waypoints == options.n_waypoints
+    assert sc.upper == options.size and sc.lower == (0.0, 0.0, 0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(options=options_st, seed=seed_st)
+def test_start_and_goal_are_free_and_inside(options, seed):
+    sc = generate_scene(options, seed).scenario
+    ends = np.array([sc.start, sc.goal])
+    assert np.all(_inside_depth(sc, ends) < 0)
+    assert np.all((ends >= sc.lower_array) & (ends <= sc.upper_array))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    kind=st.sampled_from(["walls", "maze", "mix"]),
+    size=st.tuples(st.floats(300, 900), st.floats(250, 800), st.floats(40, 150)),
+    difficulty=st.floats(0, 1),
+    seed=seed_st,
+)
+def test_gated_scenes_block_the_line_and_their_witness_is_feasible(kind, size, difficulty, seed):
+    g = generate_scene(SceneOptions(kind=kind, size=size, difficulty=difficulty), seed)
+    sc = g.scenario
+    line = np.array([sc.start, sc.goal])
+    assert _inside_depth(sc, _dense(line)).max() > 0, "the straight line must be blocked"
+    W = g.witness
+    assert W.shape == (sc.n_waypoints + 2, 3)
+    np.testing.assert_array_equal(W[0], sc.start)
+    np.testing.assert_array_equal(W[-1], sc.goal)
+    assert _inside_depth(sc, _dense(W)).max() < 0
+    assert np.all((W >= sc.lower_array) & (W <= sc.upper_array))
+    turn, pitch = _angles(W)
+    assert turn <= 60 and pitch <= 30
+    problem = AUVPathProblem(sc)
+    assert problem.report(problem.encode(W)).feasible
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_two_walls_have_gaps_on_opposite_sides(seed):
+    g = generate_scene(SceneOptions(kind="walls", walls=2), seed)
+    sc = g.scenario
+    half = sc.upper[1] / 2
+    sides = []
+    for x0 in sorted({b.lower[0] for b in sc.boxes}):
+        pieces = sorted((b for b in sc.boxes if b.lower[0] == x0), key=lambda b: b.lower[1])
+        assert len(pieces) == 2 and pieces[0].lower[1] == 0 and pieces[1].upper[1] == sc.upper[1]
+        gap_centre = (pieces[0].upper[1] + pieces[1].lower[1]) / 2
+        sides.append(np.sign(gap_centre - half))
+    assert len(sides) == 2 and sides[0] == -sides[1] != 0
+
+
+def test_kinds_differ_in_what_they_draw():
+    forest = generate_scene(SceneOptions(kind="forest", difficulty=1.0), 5).scenario
+    assert len(forest.spheres) == 36 and len(forest.boxes) == 12  # 12 + 36 d, a quarter boxes
+    maze = generate_scene(SceneOptions(kind="maze", walls=2), 5).scenario
+    assert not maze.spheres and len(maze.boxes) > 4  # doors: pieces above or below too
+    mix = generate_scene(SceneOptions(kind="mix", obstacles=7), 5).scenario
+    assert len(mix.spheres) == 7 and mix.boxes
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "key"),
+    [
+        ({"kind": "cave"}, "kind"),
+        ({"difficulty": 1.5}, "difficulty"),
+        ({"difficulty": True}, "difficulty"),
+        ({"size": (100.0, 500.0, 100.0)}, "size"),
+        ({"size": (500.0, 500.0)}, "size"),
+        ({"size": (500.0, math.nan, 100.0)}, "size"),
+        ({"walls": 3}, "walls"),
+        ({"walls": 0}, "walls"),
+        ({"kind": "forest", "walls": 1}, "walls"),
+        ({"kind": "walls", "obstacles": 3}, "obstacles"),
+        ({"waypoints": 0}, "waypoints"),
+        ({"safety_margin": -1.0}, "safety_margin"),
+        ({"safety_margin": 50.0}, "safety_margin"),
+        ({"max_turn_deg": 0.0}, "max_turn_deg"),
+        ({"max_pitch_deg": 90.0}, "max_pitch_deg"),
+    ],
+)
+def test_bad_options_name_the_option_and_value(kwargs, key):
+    with pytest.raises(SceneOptionError, match=f"scene option {key} = "):
+        SceneOptions(**kwargs)
+
+
+def test_bad_seed_is_an_error():
+    with pytest.raises(SceneOptionError, match="seed = -1"):
+        generate_scene(SceneOptions(), -1)
+
+
+# --- the shipped scenes whose route must leave the straight line ---------------------------------
+HAND_ROUTES = {
+    # climb to 30 m and pass the shallow gap (y 380-460, depth 0-50) 170 m off the line
+    "wall": [(20, 250, 50), (100, 330, 40), (180, 420, 30), (250, 420, 30), (320, 420, 30),
+             (400, 330, 40), (480, 250, 50)],
+    # S: up through the first gap (y 320-400), down through the second (y 100-180)
+    "swall": [(20, 250, 50), (55, 305, 50), (90, 360, 50), (160, 360, 50), (340, 140, 50),
+              (410, 140, 50), (445, 195, 50), (480, 250, 50)],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(HAND_ROUTES))
+def test_shipped_scene_is_solvable_by_a_hand_route_off_the_line(name):
+    sc = load_scenario(name)
+    assert sc.upper == (500.0, 500.0, 100.0) and sc.safety_margin == 5.0
+    assert math.isclose(math.degrees(sc.max_turn), 60) and math.isclose(
+        math.degrees(sc.max_pitch), 30
+    )
+    P = np.array(HAND_ROUTES[name], dtype=float)
+    assert P.shape == (sc.n_waypoints + 2, 3)
+    problem = AUVPathProblem(sc)
+    rep = problem.report(problem.encode(P))
+    assert rep.feasible, rep
+    assert _inside_depth(sc, _dense(P)).max() < 0
+    turn, pitch = _angles(P)
+    assert turn <= 60 and pitch <= 30
+    line = np.array([sc.start, sc.goal])
+    assert _inside_depth(sc, _dense(line)).max() > 0
+    straight = np.linspace(sc.start_array, sc.goal_array, sc.n_waypoints + 2)
+    assert not problem.report(problem.encode(straight)).feasible

@@ -1,4 +1,4 @@
-"""The ``auvopt`` command line (SPEC §11): plan, track, compare, study, bench.
+"""The ``auvopt`` command line (SPEC §11): plan, track, compare, study, bench, scenario.
 
 Exit status: 0 success; 2 bad input (one line on stderr, no traceback); 3 the run completed but its
 result is not valid (no feasible path; a tracked path not verified); 1 anything else.
@@ -248,6 +248,79 @@ def cmd_study(args) -> int:
     return EXIT_OK if any(r["feasible"] for r in result.rows) else EXIT_INVALID
 
 
+# --- scenario generate / show -----------------------------------------------------------------
+def cmd_scenario_generate(args) -> int:
+    from auvopt.experiments.certify import CertificationError, CertifySettings, generate_certified
+    from auvopt.experiments.output import AtomicOutput
+    from auvopt.planning.generate import SceneOptions
+
+    if not args.out.endswith(".toml"):
+        raise BadInputError(f"--out {args.out}: expected a .toml file")
+    options = SceneOptions(
+        kind=args.kind,
+        size=tuple(args.size),
+        difficulty=args.difficulty,
+        walls=args.walls,
+        obstacles=args.obstacles,
+        waypoints=args.waypoints,
+        safety_margin=args.margin,
+        max_turn_deg=args.max_turn,
+        max_pitch_deg=args.max_pitch,
+    )
+    settings = CertifySettings(
+        n_evals=args.certify_evals,
+        seeds=tuple(range(1, args.certify_runs + 1)),
+        max_tries=args.max_tries,
+        use_witness=not args.no_witness,
+    )
+    try:
+        c = generate_certified(options, args.seed, settings)
+    except CertificationError as exc:
+        print(f"auvopt: {exc}; nothing written", file=sys.stderr)
+        return EXIT_INVALID
+    sc, cert = c.scenario, c.certificate
+    with AtomicOutput() as out:
+        out.write_text(args.out, sc.to_toml())
+    print(
+        f"{sc.name}: {len(sc.spheres)} spheres, {len(sc.boxes)} boxes, {sc.n_waypoints} waypoints; "
+        f"certified solvable by {cert.method} (F = {cert.report.F:.4f}, length "
+        f"{cert.report.length:.1f} m) after {c.tries} attempt(s) in {cert.time_s:.1f} s"
+    )
+    print(f"  wrote {args.out}")
+    return EXIT_OK
+
+
+def cmd_scenario_show(args) -> int:
+    import numpy as np
+
+    from auvopt.experiments.output import AtomicOutput
+    from auvopt.experiments.plan_figures import paths_figure
+    from auvopt.planning.problem import AUVPathProblem
+    from auvopt.planning.scenario import load_scenario
+
+    sc = load_scenario(args.file)
+    out_png = Path(args.out) if args.out else Path(Path(args.file).stem + ".png")
+    if out_png.suffix != ".png":
+        raise BadInputError(f"--out {out_png}: expected a .png file")
+    problem = AUVPathProblem(sc)
+    line = np.linspace(sc.start_array, sc.goal_array, sc.n_waypoints + 2)
+    blocked = not problem.report(problem.encode(line)).feasible
+    title = (
+        f"Scene {sc.name}: {len(sc.spheres)} spheres, {len(sc.boxes)} boxes, margin "
+        f"{sc.safety_margin:g} m (light), n = {sc.n_waypoints}; straight line "
+        + ("blocked" if blocked else "free")
+    )
+    fig = paths_figure(sc, {"straight line start-goal": line[[0, -1]]}, title=title)
+    with AtomicOutput() as out:
+        out.save_figure(out_png, fig)
+    print(
+        f"{sc.name}: space {list(sc.lower)} - {list(sc.upper)} m, {sc.n_obstacles} obstacles, "
+        f"straight line {problem.L_SE:.1f} m ({'blocked' if blocked else 'free'})"
+    )
+    print(f"  wrote {out_png}")
+    return EXIT_OK
+
+
 # --- parser ------------------------------------------------------------------------------------
 def _add_budget(p, default_evals=10_000):
     g = p.add_mutually_exclusive_group()
@@ -344,7 +417,64 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("scenario", help="generate certified scenes, or draw one")
+    ssub = p.add_subparsers(dest="scenario_command", required=True, parser_class=_Parser)
+    _add_scenario_parsers(ssub)
     return ap
+
+
+def _add_scenario_parsers(ssub) -> None:
+    from auvopt.planning.generate import KINDS
+
+    p = ssub.add_parser("generate", help="a generated scene, certified solvable, as TOML")
+    p.add_argument("kind", choices=list(KINDS), help="walls, forest, maze or mix")
+    p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
+    p.add_argument("--out", required=True, metavar="FILE.toml", help="the scenario file")
+    p.add_argument(
+        "--size",
+        type=float,
+        nargs=3,
+        default=(500.0, 500.0, 100.0),
+        metavar=("L", "W", "D"),
+        help="space [0,L]x[0,W]x[0,D] in m (500 500 100)",
+    )
+    p.add_argument("--difficulty", type=float, default=0.5, help="in [0, 1] (0.5)")
+    p.add_argument("--walls", type=int, help="number of walls (walls, maze, mix)")
+    p.add_argument("--obstacles", type=int, help="number of forest obstacles (forest, mix)")
+    p.add_argument("--waypoints", type=int, help="free waypoints n (default by kind)")
+    p.add_argument("--margin", type=float, default=5.0, help="safety margin in m (5)")
+    p.add_argument("--max-turn", type=float, default=60.0, help="max turn in degrees (60)")
+    p.add_argument("--max-pitch", type=float, default=30.0, help="max pitch in degrees (30)")
+    p.add_argument(
+        "--certify-evals",
+        type=_positive_int,
+        default=30_000,
+        help="evaluations per certifying planner run (30000)",
+    )
+    p.add_argument(
+        "--certify-runs",
+        type=_positive_int,
+        default=3,
+        help="certifying planner runs, seeds 1..R (3)",
+    )
+    p.add_argument(
+        "--max-tries",
+        type=_positive_int,
+        default=5,
+        help="attempts (sub-seeds) before giving up (5)",
+    )
+    p.add_argument(
+        "--no-witness",
+        action="store_true",
+        help="certify by planner runs only, not by the generator's witness route",
+    )
+    p.set_defaults(func=cmd_scenario_generate)
+
+    p = ssub.add_parser("show", help="a figure of a scenario (3D, top and side views)")
+    p.add_argument("file", help="scenario file or shipped name")
+    p.add_argument("--out", metavar="PNG", help="the figure (default ./<file stem>.png)")
+    p.set_defaults(func=cmd_scenario_show)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,105 @@
+"""``auvopt scenario generate`` and ``auvopt scenario show`` in subprocesses (issue 12 item 5)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvopt.planning.generate import SceneOptions, generate_scene
+from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario
+
+
+def auvopt(*args, cwd=None):
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    return subprocess.run(
+        [sys.executable, "-m", "auvopt", *map(str, args)],
+        capture_output=True, text=True, cwd=cwd, timeout=600, env=env,
+    )  # fmt: skip
+
+
+def assert_png(path: Path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
+    assert len(data) > 10_000, f"{path} is suspiciously small"
+
+
+def test_generate_writes_the_certified_scene_of_its_seed(tmp_path):
+    out = tmp_path / "s.toml"
+    args = ("scenario", "generate", "mix", "--seed", "9", "--difficulty", "0.7", "--out", out)
+    r = auvopt(*args)
+    assert r.returncode == 0, r.stderr
+    assert "certified solvable by witness" in r.stdout
+    expected = generate_scene(SceneOptions(kind="mix", difficulty=0.7), 9).scenario
+    assert out.read_text(encoding="utf-8") == expected.to_toml()
+    assert load_scenario(out) == expected
+    first = out.read_bytes()
+    assert auvopt(*args).returncode == 0 and out.read_bytes() == first  # reproducible
+
+
+def test_generate_certified_by_a_planner_when_told_to_ignore_the_witness(tmp_path):
+    out = tmp_path / "w.toml"
+    r = auvopt("scenario", "generate", "walls", "--seed", "3", "--difficulty", "0",
+               "--no-witness", "--certify-evals", "6000", "--out", out)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "certified solvable by hybrid seed" in r.stdout
+    sc = load_scenario(out)
+    line = np.linspace(sc.start_array, sc.goal_array, sc.n_waypoints + 2)
+    p = AUVPathProblem(sc)
+    assert not p.report(p.encode(line)).feasible  # the certificate had to leave the line
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--difficulty", "1.5"], "scene option difficulty = 1.5"),
+        (["--size", "100", "500", "100"], "scene option size = "),
+        (["--walls", "7"], "scene option walls = 7"),
+        (["--obstacles", "3"], "scene option obstacles = 3: only for kinds forest, mix"),
+        (["--seed", "-1"], "--seed"),
+        (["--certify-evals", "0"], "--certify-evals"),
+    ],
+)
+def test_generate_bad_options_exit_2_and_write_nothing(tmp_path, extra, message):
+    out = tmp_path / "bad.toml"
+    r = auvopt("scenario", "generate", "walls", "--out", out, *extra)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_generate_rejects_unknown_kind_and_non_toml_output(tmp_path):
+    r = auvopt("scenario", "generate", "cave", "--out", tmp_path / "a.toml")
+    assert r.returncode == 2 and "invalid choice: 'cave'" in r.stderr
+    r = auvopt("scenario", "generate", "walls", "--out", tmp_path / "a.txt")
+    assert r.returncode == 2 and "expected a .toml file" in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_generate_uncertifiable_scene_exits_3_and_writes_nothing(tmp_path):
+    out = tmp_path / "no.toml"
+    r = auvopt("scenario", "generate", "walls", "--difficulty", "0", "--max-turn", "1",
+               "--certify-evals", "3000", "--certify-runs", "1", "--max-tries", "2",
+               "--out", out)  # fmt: skip
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "none of 2 attempts was certified solvable" in r.stderr
+    assert not out.exists()
+
+
+def test_show_draws_a_scene_file_and_a_shipped_scene(tmp_path):
+    scene = tmp_path / "maze.toml"
+    scene.write_text(generate_scene(SceneOptions(kind="maze"), 2).to_toml(), encoding="utf-8")
+    r = auvopt("scenario", "show", scene, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "straight line" in r.stdout and "(blocked)" in r.stdout
+    assert_png(tmp_path / "maze.png")
+    r = auvopt("scenario", "show", "swall", "--out", tmp_path / "fig" / "swall.png")
+    assert r.returncode == 0, r.stderr
+    assert_png(tmp_path / "fig" / "swall.png")
+    r = auvopt("scenario", "show", tmp_path / "missing.toml")
+    assert r.returncode == 2 and "no such file" in r.stderr

@@ -7,7 +7,8 @@ Sections, each printed as ratios against peers measured in the same run:
    time against pymoo's PSO (from section 1), the closed-loop simulation's real-time factor and
    its ratio against ``scipy.integrate.solve_ivp`` (:mod:`~.simulation`);
 3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`);
-4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`).
+4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`);
+5. generated scenes: feasible rate, gap to the best path found, time (:mod:`~.generated`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -25,7 +26,7 @@ import numpy as np
 import pymoo
 
 import auvopt
-from auvopt.benchmarks import budget, evaluate, growth, quality, simulation
+from auvopt.benchmarks import budget, evaluate, generated, growth, quality, simulation
 from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["machine_info", "run_suite"]
@@ -95,6 +96,8 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     results["growth"] = growth.run(quick)
     log("[5/5] feasibility against the budget ...")
     results["budget"] = budget.run(quick)
+    log("[+] generated scenes ...")
+    results["generated"] = generated.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
@@ -201,6 +204,12 @@ def report_markdown(r: dict) -> str:
         "![budget](budget.png)",
         "",
         budget.format_table(r["budget"]),
+        "",
+        "## 5. Generated scenes",
+        "",
+        generated.format_summary(r["generated"]),
+        "",
+        generated.format_table(r["generated"]),
         "",
     ]
     return "\n".join(lines)

@@ -21,6 +21,7 @@ _EXPORTS = {
     "AUVParams": "auvopt.vehicle",
     "AUVPathProblem": "auvopt.planning.problem",
     "Box": "auvopt.planning.scenario",
+    "generate_scene": "auvopt.planning.generate",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
     "load_scenario": "auvopt.planning.scenario",
@@ -30,6 +31,7 @@ _EXPORTS = {
     "PSO": "auvopt.algorithms",
     "Scenario": "auvopt.planning.scenario",
     "ScenarioError": "auvopt.planning.scenario",
+    "SceneOptions": "auvopt.planning.generate",
     "simulate": "auvopt.sim",
     "Sphere": "auvopt.planning.scenario",
     "SPSO2011": "auvopt.algorithms",
@@ -42,6 +44,7 @@ __all__ = [
     "AUVParams",
     "AUVPathProblem",
     "Box",
+    "generate_scene",
     "Hybrid",
     "ImprovedSPSO",
     "load_scenario",
@@ -51,6 +54,7 @@ __all__ = [
     "PSO",
     "Scenario",
     "ScenarioError",
+    "SceneOptions",
     "simulate",
     "Sphere",
     "SPSO2011",
@@ -75,6 +79,7 @@ def __dir__():
 
 if TYPE_CHECKING:
     from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+    from auvopt.planning.generate import SceneOptions, generate_scene
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario

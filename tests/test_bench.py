@@ -27,6 +27,7 @@ def test_bench_quick_report_structure(tmp_path):
                     "### space2"):  # fmt: skip
         assert heading in report, heading
     assert "quick mode" in report and "×" in report
+    assert "## 5. Generated scenes" in report
     for png in ("quality.png", "growth.png", "budget.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
@@ -44,6 +45,9 @@ def test_bench_quick_report_structure(tmp_path):
         s = res["growth"][key]
         assert len(s["x"]) == len(s["eval_us_per_path"]) == len(s["run_s"]) >= 3
     assert res["simulation"]["real_time_factor"] > 0
+    gen = res["generated"]
+    assert gen["n_scenes"] == 8 and len(gen["rows"]) == len(gen["algorithms"]) >= 2
+    assert all(row["runs"] == 8 and 0 <= row["feasible"] <= 8 for row in gen["rows"])
     curves = res["budget"]["curves"]
     assert set(curves) == {"improved-spso", "spso2011", "pso", "pymoo-pso", "de"}
     for points in curves.values():

@@ -141,11 +141,13 @@ def test_kinds_differ_in_what_they_draw():
         ({"size": (500.0, math.nan, 100.0)}, "size"),
         ({"walls": 3}, "walls"),
         ({"walls": 0}, "walls"),
+        ({"size": (656.0, 784.0, 131.0), "difficulty": 0.92, "walls": 3}, "walls"),
         ({"kind": "forest", "walls": 1}, "walls"),
         ({"kind": "walls", "obstacles": 3}, "obstacles"),
         ({"waypoints": 0}, "waypoints"),
         ({"safety_margin": -1.0}, "safety_margin"),
         ({"safety_margin": 50.0}, "safety_margin"),
+        ({"kind": "maze", "size": (500.0, 500.0, 40.0), "safety_margin": 8.0}, "safety_margin"),
         ({"max_turn_deg": 0.0}, "max_turn_deg"),
         ({"max_pitch_deg": 90.0}, "max_pitch_deg"),
     ],
@@ -153,6 +155,11 @@ def test_kinds_differ_in_what_they_draw():
 def test_bad_options_name_the_option_and_value(kwargs, key):
     with pytest.raises(SceneOptionError, match=f"scene option {key} = "):
         SceneOptions(**kwargs)
+
+
+def test_margin_rules_apply_only_where_there_are_gaps_or_doors():
+    SceneOptions(kind="forest", safety_margin=50.0)  # a forest has no gap to keep open
+    SceneOptions(kind="walls", size=(500.0, 500.0, 40.0), safety_margin=6.0)  # no doors
 
 
 def test_bad_seed_is_an_error():

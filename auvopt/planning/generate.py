@@ -38,6 +38,9 @@ KINDS = ("walls", "forest", "maze", "mix")
 MIN_WALL_SPACING = 160.0
 """Smallest spacing (m) of consecutive walls along x: ``walls <= L // 160 - 1`` (at least 1)."""
 
+MAX_GATE_TURN_DEG = 55.0
+"""Largest heading of the witness route between two opposite gaps (°); fewer walls otherwise."""
+
 _GATED = ("walls", "maze", "mix")
 _AREA_UNIT = 500.0 * 500.0
 """Obstacle counts are given per 500 m x 500 m of floor (the shipped spaces)."""
@@ -134,11 +137,24 @@ class SceneOptions:
         m = self.safety_margin
         if not (_is_real(m) and math.isfinite(m) and m >= 0):
             raise SceneOptionError("safety_margin", m, "must be a finite number >= 0")
-        if self.gap_width - 2 * m < 10.0:
+        if self.kind in _GATED and self.gap_width - 2 * m < 10.0:
             raise SceneOptionError(
                 "safety_margin",
                 m,
-                f"leaves less than 10 m of the {self.gap_width:.1f} m gaps free",
+                f"leaves less than 10 m of the {self.gap_width:.1f} m wide gaps free",
+            )
+        if self.walls is not None and not self._walls_fit(self.walls):
+            raise SceneOptionError(
+                "walls",
+                self.walls,
+                f"too many for L = {self.size[0]:g} m: the route between opposite gaps "
+                f"{self.gap_width:.1f} m wide would turn by more than {MAX_GATE_TURN_DEG:g}°",
+            )
+        if self.kind == "maze" and self.door_height - 2 * m < 4.0:
+            raise SceneOptionError(
+                "safety_margin",
+                m,
+                f"leaves less than 4 m of the {self.door_height:.1f} m high doors free",
             )
         if not (_is_real(self.max_turn_deg) and 0 < self.max_turn_deg <= 180):
             raise SceneOptionError("max_turn_deg", self.max_turn_deg, "must be in (0, 180]")
@@ -157,7 +173,21 @@ class SceneOptions:
             return 0
         if self.walls is not None:
             return self.walls
-        return min(1 + round(2 * self.difficulty), self.max_walls)
+        n = min(1 + round(2 * self.difficulty), self.max_walls)
+        while n > 1 and not self._walls_fit(n):
+            n -= 1
+        return n
+
+    def _walls_fit(self, n: int) -> bool:
+        """Whether n walls leave room to weave between opposite gaps: the smallest lateral step
+        ``2 off_min`` (see :func:`_walls`) over the shortest run between two walls
+        ``L / (n + 1) - 0.04 L - t - 2 margin - 6 m`` is at most ``tan(55°)``."""
+        if n == 1:
+            return True
+        L, W, _ = self.size
+        off_min = self.gap_width / 2 + self.safety_margin + 0.03 * W
+        run = L / (n + 1) - 0.04 * L - self.wall_thickness - 2 * self.safety_margin - 6.0
+        return run > 0 and 2 * off_min <= math.tan(math.radians(MAX_GATE_TURN_DEG)) * run
 
     @property
     def n_obstacles(self) -> int:
@@ -280,7 +310,9 @@ def _walls(rng, o: SceneOptions, start, goal, doors: bool):
 
     The gap's centre lies ``off`` from the centre line ``y = W / 2``, with
     ``off >= g / 2 + margin + 0.03 W`` so that the straight start-goal line (within 0.02 W of the
-    centre line) hits the wall, and, with several walls,
+    centre line) hits the wall, ``off <= min(W / 2 - g / 2 - margin,
+    spacing - 0.06 L - t / 2 - margin - 3) - 0.02 W`` (the legs from the start and to the goal
+    stay within 45° of the x axis) and, with several walls,
     ``off <= (spacing - 0.04 L - t - 2 margin - 10) / 2`` (the walls' x jitter is +-0.02 L) so
     that the route between two opposite gaps turns by less than about 55°.
     """
@@ -288,7 +320,7 @@ def _walls(rng, o: SceneOptions, start, goal, doors: bool):
     n, m, t, g = o.n_walls, o.safety_margin, o.wall_thickness, o.gap_width
     spacing = L / (n + 1)
     off_min = g / 2 + m + 0.03 * W
-    off_max = W / 2 - g / 2 - m - 0.02 * W
+    off_max = min(W / 2 - g / 2 - m, spacing - 0.06 * L - t / 2 - m - 3.0) - 0.02 * W
     if n > 1:
         off_max = min(off_max, (spacing - 0.04 * L - t - 2 * m - 10.0) / 2)
     side = rng.choice([-1.0, 1.0])

@@ -21,6 +21,7 @@ _EXPORTS = {
     "AUVParams": "auvopt.vehicle",
     "AUVPathProblem": "auvopt.planning.problem",
     "Box": "auvopt.planning.scenario",
+    "generate_scene": "auvopt.planning.generate",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
     "find_routes": "auvopt.planning.roadmap",
@@ -35,6 +36,7 @@ _EXPORTS = {
     "Scenario": "auvopt.planning.scenario",
     "Seabed": "auvopt.planning.seabed",
     "ScenarioError": "auvopt.planning.scenario",
+    "SceneOptions": "auvopt.planning.generate",
     "simulate": "auvopt.sim",
     "Sphere": "auvopt.planning.scenario",
     "SPSO2011": "auvopt.algorithms",
@@ -62,6 +64,7 @@ __all__ = [
     "AUVParams",
     "AUVPathProblem",
     "Box",
+    "generate_scene",
     "Hybrid",
     "ImprovedSPSO",
     "find_routes",
@@ -76,6 +79,7 @@ __all__ = [
     "Scenario",
     "Seabed",
     "ScenarioError",
+    "SceneOptions",
     "simulate",
     "Sphere",
     "SPSO2011",
@@ -121,6 +125,7 @@ if TYPE_CHECKING:
     from auvopt.experiments.runner import Budget, CompareResult, PlanResult, compare, plan
     from auvopt.experiments.study import Setting, StudyResult, study
     from auvopt.experiments.tables import markdown_table, summary_rows
+    from auvopt.planning.generate import SceneOptions, generate_scene
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.roadmap import RoadmapSettings, find_routes

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.problem import Problem
 
+from auvopt.planning import broadphase as broadphase_mod
 from auvopt.planning import geometry, kernel
 from auvopt.planning.scenario import Scenario, load_scenario
 
@@ -30,6 +31,7 @@ __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
 
 FORMS = ("penalty", "constrained", "multi")
 BACKENDS = ("numba", "numpy")
+BROADPHASES = ("auto", "grid", "none")
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,11 @@ class AUVPathProblem(Problem):
         Multi form only: add a third objective, minus the clearance (m).
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
+    broadphase
+        Numba backend: ``"grid"`` (uniform grid over the inflated obstacles, built once:
+        :mod:`auvopt.planning.broadphase`), ``"none"`` (brute force over every obstacle) or
+        ``"auto"`` (default: the grid from ``broadphase.BROADPHASE_FROM`` obstacles on).  The
+        answers are the same; only the speed differs.
 
     The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
     """
@@ -93,6 +100,7 @@ class AUVPathProblem(Problem):
         weights: tuple[float, float, float] = (1.0, 0.1, 100.0),
         clearance: bool = False,
         backend: str = "numba",
+        broadphase: str = "auto",
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
@@ -100,6 +108,10 @@ class AUVPathProblem(Problem):
             raise ValueError(f"form = {form!r}: unknown problem form (known: {', '.join(FORMS)})")
         if backend not in BACKENDS:
             raise ValueError(f"backend = {backend!r}: unknown (known: {', '.join(BACKENDS)})")
+        if broadphase not in BROADPHASES:
+            raise ValueError(
+                f"broadphase = {broadphase!r}: unknown (known: {', '.join(BROADPHASES)})"
+            )
         w = tuple(weights)
         if len(w) != 3 or not all(
             isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w
@@ -118,6 +130,11 @@ class AUVPathProblem(Problem):
         self.L_SE = float(np.linalg.norm(self.goal - self.start))
         self._spheres = scenario.sphere_arrays(inflated=True)
         self._boxes = scenario.box_arrays(inflated=True)
+        use_grid = broadphase == "grid" or (
+            broadphase == "auto" and scenario.n_obstacles >= broadphase_mod.BROADPHASE_FROM
+        )
+        self.broadphase = "grid" if use_grid else "none"
+        self.grid = broadphase_mod.build_grid(*self._spheres, *self._boxes) if use_grid else None
         n = scenario.n_waypoints
         n_obj = 1 if form != "multi" else (3 if clearance else 2)
         super().__init__(
@@ -164,7 +181,13 @@ class AUVPathProblem(Problem):
         W = self.decode_population(X)
         (sc, sr), (blo, bhi) = self._spheres, self._boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
-        if self.backend == "numba":
+        if self.backend == "numba" and self.grid is not None:
+            none3, none1 = np.empty((0, 3)), np.empty(0)
+            length, F2, _, v_psi, v_theta = kernel.evaluate_paths(
+                W, none3, none1, none3, none3, psi_max, theta_max
+            ).T
+            inside = self.grid.path_inside_length(W)
+        elif self.backend == "numba":
             length, F2, inside, v_psi, v_theta = kernel.evaluate_paths(
                 W, sc, sr, blo, bhi, psi_max, theta_max
             ).T
@@ -196,6 +219,8 @@ class AUVPathProblem(Problem):
     def clearances(self, X) -> np.ndarray:
         """Smallest distance (m) from each path to an inflated obstacle surface, ``(N,)``."""
         W = self.decode_population(X)
+        if self.grid is not None:
+            return self.grid.path_clearance(W)
         return geometry.path_clearance(W, *self._spheres, *self._boxes)
 
     def _evaluate(self, x, out, *args, **kwargs):

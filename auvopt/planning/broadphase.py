@@ -1,0 +1,558 @@
+"""Broad phase for large scenes: a uniform grid over the obstacles (SPEC §4, issue 18).
+
+Every obstacle (sphere or axis-aligned box, given already inflated) is binned by its
+axis-aligned bounding box (AABB) into the cells of one uniform grid, stored in compressed
+(CSR) form: ``cell_start`` (``n_cells + 1``) and ``cell_items`` (obstacle indices, spheres first
+``0 … n_s - 1``, then boxes ``n_s …``).  An obstacle whose AABB would cover more than
+``MAX_SPAN`` cells goes to a short ``big`` list that every query checks, so the item count is at
+most ``MAX_SPAN`` x the obstacle count whatever the sizes.
+
+A query walks the cells a segment ``A -> B`` passes (nested slab intervals x, then y, then z,
+each widened by ``pad``), collects each obstacle once (a per-query stamp array), sorts the
+candidates and applies the exact narrow phase of :mod:`auvopt.planning.kernel` to them in
+index order.  An obstacle the segment enters lies in a visited cell, and a skipped obstacle
+adds exactly ``0.0`` in the brute force, so the inside length is *bit-identical* to the brute
+force.  Clearance queries widen the walk by a radius ``R`` and grow it (x4) until the nearest
+surface found is within ``R`` (then nothing outside the walk can be nearer): exact as well.
+
+Costs (K obstacles, cell size h): build O(K + cells); inside length of a segment of length L
+O(L / h + candidates); memory O(cells + MAX_SPAN K) integers, no array of size paths x
+obstacles.  See ``docs/guide/large-scenes.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+__all__ = [
+    "BROADPHASE_FROM",
+    "MAX_SPAN",
+    "ObstacleGrid",
+    "build_grid",
+]
+
+BROADPHASE_FROM = 32
+"""``broadphase="auto"`` uses the grid from this many obstacles on; below it the brute force
+(nothing to gain on a handful of obstacles — and the shipped scenes keep their exact code path)."""
+
+MAX_SPAN = 64
+"""An obstacle covering more cells than this is kept in the grid's ``big`` list instead."""
+
+MAX_CELLS_PER_OBSTACLE = 4
+"""The grid has at most this many cells per obstacle (and at least 1 cell)."""
+
+_PAD = 1e-7
+"""Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
+
+
+# --- narrow phase: the exact formulas of kernel._path, one obstacle at a time ------------------
+@numba.njit(cache=True, inline="always")
+def _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, k):
+    mx, my, mz = ax - sc[k, 0], ay - sc[k, 1], az - sc[k, 2]
+    b = dx * mx + dy * my + dz * mz
+    c = mx * mx + my * my + mz * mz - sr[k] * sr[k]
+    disc = b * b - a * c
+    if disc > 0.0:
+        root = math.sqrt(disc)
+        t1 = min(max((-b - root) / a, 0.0), 1.0)
+        t2 = min(max((-b + root) / a, 0.0), 1.0)
+        return (t2 - t1) * seg
+    return 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
+    t0 = 0.0
+    t1 = 1.0
+    for d in range(3):
+        if d == 0:
+            p, q = ax, dx
+        elif d == 1:
+            p, q = ay, dy
+        else:
+            p, q = az, dz
+        lo, hi = blo[k, d], bhi[k, d]
+        if q == 0.0:
+            if p <= lo or p >= hi:
+                t1 = -1.0
+                break
+        else:
+            ta = (lo - p) / q
+            tb = (hi - p) / q
+            if ta > tb:
+                ta, tb = tb, ta
+            t0 = max(t0, ta)
+            t1 = min(t1, tb)
+        if t1 <= t0:
+            break
+    if t1 > t0:
+        return (t1 - t0) * seg
+    return 0.0
+
+
+# --- the grid ----------------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _bin(lo, hi, org, cell, dims, max_span):
+    K = lo.shape[0]
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    rng = np.empty((K, 6), dtype=np.int64)
+    counts = np.zeros(nx * ny * nz + 1, dtype=np.int64)
+    is_big = np.zeros(K, dtype=np.bool_)
+    for o in range(K):
+        span = 1
+        for d in range(3):
+            i0 = int(math.floor((lo[o, d] - org[d]) / cell[d]))
+            i1 = int(math.floor((hi[o, d] - org[d]) / cell[d]))
+            i0 = min(max(i0, 0), dims[d] - 1)
+            i1 = min(max(i1, 0), dims[d] - 1)
+            rng[o, 2 * d] = i0
+            rng[o, 2 * d + 1] = i1
+            span *= i1 - i0 + 1
+        if span > max_span:
+            is_big[o] = True
+            continue
+        for ix in range(rng[o, 0], rng[o, 1] + 1):
+            for iy in range(rng[o, 2], rng[o, 3] + 1):
+                for iz in range(rng[o, 4], rng[o, 5] + 1):
+                    counts[(ix * ny + iy) * nz + iz + 1] += 1
+    start = np.cumsum(counts)
+    items = np.empty(start[-1], dtype=np.int32)
+    fill = start[:-1].copy()
+    for o in range(K):
+        if is_big[o]:
+            continue
+        for ix in range(rng[o, 0], rng[o, 1] + 1):
+            for iy in range(rng[o, 2], rng[o, 3] + 1):
+                for iz in range(rng[o, 4], rng[o, 5] + 1):
+                    c = (ix * ny + iy) * nz + iz
+                    items[fill[c]] = o
+                    fill[c] += 1
+    big = np.flatnonzero(is_big).astype(np.int32)
+    return start, items, big
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleGrid:
+    """A uniform grid over inflated spheres and boxes, built once (see :func:`build_grid`).
+
+    Obstacle index ``o < n_spheres`` is sphere ``o``, else box ``o - n_spheres``.
+    """
+
+    sphere_c: np.ndarray
+    """(n_s, 3) sphere centres (m)."""
+    sphere_r: np.ndarray
+    """(n_s,) radii (m)."""
+    box_lo: np.ndarray
+    """(n_b, 3) lower corners (m)."""
+    box_hi: np.ndarray
+    """(n_b, 3) upper corners (m)."""
+    origin: np.ndarray
+    """(3,) lower corner of cell (0, 0, 0) (m)."""
+    cell: np.ndarray
+    """(3,) cell edge lengths (m)."""
+    dims: np.ndarray
+    """(3,) int64 cells per axis."""
+    cell_start: np.ndarray
+    """(n_cells + 1,) int64: items of cell c are ``cell_items[cell_start[c]:cell_start[c + 1]]``."""
+    cell_items: np.ndarray
+    """int32 obstacle indices."""
+    big: np.ndarray
+    """int32 obstacles checked by every query (AABB over ``MAX_SPAN`` cells)."""
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self.sphere_r) + len(self.box_lo)
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the grid's own arrays (bytes)."""
+        return sum(
+            a.nbytes for a in (self.cell_start, self.cell_items, self.big, self.origin, self.cell)
+        )
+
+    def _arrays(self):
+        return (
+            self.sphere_c,
+            self.sphere_r,
+            self.box_lo,
+            self.box_hi,
+            self.origin,
+            self.cell,
+            self.dims,
+            self.cell_start,
+            self.cell_items,
+            self.big,
+        )
+
+    def segment_inside_length(self, A, B) -> np.ndarray:
+        """Length (m) of each segment ``A[i] -> B[i]`` inside the obstacles, ``(N,)``.
+
+        ``A``, ``B``: ``(N, 3)``.  The sum over obstacles of SPEC §4's exact inside length, as the
+        brute force (:func:`auvopt.planning.geometry.sphere_inside_length` + ``box_inside_length``).
+        """
+        A = np.ascontiguousarray(A, dtype=np.float64)
+        B = np.ascontiguousarray(B, dtype=np.float64)
+        if A.ndim != 2 or A.shape[1] != 3 or A.shape != B.shape:
+            raise ValueError(f"A {A.shape}, B {B.shape}: expected two (N, 3) arrays")
+        W = np.stack([A, B], axis=1)
+        return self.path_inside_length(W)
+
+    def path_inside_length(self, W) -> np.ndarray:
+        """Inside length (m) of each path ``W`` ``(N, n_pts, 3)`` summed over its segments."""
+        W = np.ascontiguousarray(W, dtype=np.float64)
+        out = np.empty(W.shape[0])
+        if W.shape[0] >= PARALLEL_FROM:
+            n_chunks = 4 * numba.get_num_threads()
+            _inside_parallel(W, *self._arrays(), n_chunks, out)
+        else:
+            _inside_chunk(W, *self._arrays(), 0, W.shape[0], out)
+        return out
+
+    def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
+        """Smallest distance (m) from each path ``W`` ``(N, n_pts, 3)`` to an obstacle surface.
+
+        0 when a path touches or enters one, ``inf`` without obstacles; the formulas of
+        :func:`auvopt.planning.geometry.path_clearance` (golden section for boxes).
+        """
+        W = np.ascontiguousarray(W, dtype=np.float64)
+        out = np.empty(W.shape[0])
+        _clearance_paths(W, *self._arrays(), iterations, out)
+        return out
+
+    def min_signed_distance(self, points) -> float:
+        """Smallest signed distance (m) of ``points`` ``(N, 3)`` to the obstacles (negative
+        inside): the formulas of :func:`auvopt.sim.simulate.obstacle_clearance`."""
+        P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        if self.n_obstacles == 0 or len(P) == 0:
+            return math.inf
+        return float(_min_signed(P, *self._arrays()))
+
+
+PARALLEL_FROM = 2048
+"""Batches at least this large are split over the cores (as in :mod:`auvopt.planning.kernel`)."""
+
+
+def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
+    lo = np.concatenate([sphere_c - sphere_r[:, None], box_lo]).reshape(-1, 3)
+    hi = np.concatenate([sphere_c + sphere_r[:, None], box_hi]).reshape(-1, 3)
+    return lo, hi
+
+
+def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None) -> ObstacleGrid:
+    """Bin the obstacles into a uniform grid.
+
+    ``cell_size`` (m) defaults to ``max(cbrt(V / K), median AABB edge)``, V the volume of the
+    obstacles' joint bounding box and K their count — about one obstacle per cell, each over a
+    few cells — enlarged if needed so there are at most ``MAX_CELLS_PER_OBSTACLE * K`` cells.
+    """
+    sc = np.ascontiguousarray(sphere_c, dtype=np.float64).reshape(-1, 3)
+    sr = np.ascontiguousarray(sphere_r, dtype=np.float64).reshape(-1)
+    blo = np.ascontiguousarray(box_lo, dtype=np.float64).reshape(-1, 3)
+    bhi = np.ascontiguousarray(box_hi, dtype=np.float64).reshape(-1, 3)
+    lo, hi = _aabbs(sc, sr, blo, bhi)
+    K = len(lo)
+    if K == 0:
+        org, ext = np.zeros(3), np.ones(3)
+    else:
+        org, ext = lo.min(axis=0), np.maximum(hi.max(axis=0) - lo.min(axis=0), 1e-9)
+    if cell_size is None:
+        edge = float(np.median((hi - lo).max(axis=1))) if K else 1.0
+        cell_size = max(float(np.cbrt(np.prod(ext) / max(K, 1))), edge)
+    if not (math.isfinite(cell_size) and cell_size > 0):
+        raise ValueError(f"cell_size = {cell_size!r}: must be a finite number > 0")
+    h = float(cell_size)
+    cap = max(MAX_CELLS_PER_OBSTACLE * K, 1)
+    while np.prod(np.maximum(np.ceil(ext / h), 1)) > cap:
+        h *= 1.25
+    dims = np.maximum(np.ceil(ext / h), 1).astype(np.int64)
+    cell = np.maximum(ext / dims, 1e-9)
+    start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN)
+    return ObstacleGrid(sc, sr, blo, bhi, org, cell, dims, start, items, big)
+
+
+# --- the walk ----------------------------------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _slab(p, q, lo, hi, t0, t1):
+    """Clip [t0, t1] to the parameters where p + t q is in [lo, hi]."""
+    if q == 0.0:
+        if p < lo or p > hi:
+            return 1.0, 0.0
+        return t0, t1
+    ta = (lo - p) / q
+    tb = (hi - p) / q
+    if ta > tb:
+        ta, tb = tb, ta
+    return max(t0, ta), min(t1, tb)
+
+
+@numba.njit(cache=True, inline="always")
+def _irange(u, v, o, c, n):
+    i0 = int(math.floor((u - o) / c))
+    i1 = int(math.floor((v - o) / c))
+    return min(max(i0, 0), n - 1), min(max(i1, 0), n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid, buf, val, n):
+    """One item met by the walk.  mode 0: if the segment's inside length in obstacle o is not 0,
+    insert (o, length) into the sorted ``buf``/``val`` (once per o); mode 1: append o to ``buf``
+    once (``stamp``).  Returns the new count."""
+    if mode == 1:
+        if stamp[o] != sid:
+            stamp[o] = sid
+            buf[n] = o
+            n += 1
+        return n
+    ns = sr.shape[0]
+    if o < ns:
+        if a > 0.0:
+            v = _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, o)
+        else:
+            v = 0.0
+    else:
+        v = _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, o - ns)
+    if v == 0.0:
+        return n
+    j = n
+    while j > 0 and buf[j - 1] > o:
+        j -= 1
+    if j > 0 and buf[j - 1] == o:
+        return n
+    for m in range(n, j, -1):
+        buf[m] = buf[m - 1]
+        val[m] = val[m - 1]
+    buf[j] = o
+    val[j] = v
+    return n + 1
+
+
+@numba.njit(cache=True)
+def _walk(
+    mode, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi,
+    org, cell, dims, cstart, citems, big, stamp, sid, buf, val,
+):  # fmt: skip
+    """Walk the cells within ``pad`` of the segment, :func:`_visit` each item; returns the count
+    of ``buf`` (mode 0: distinct obstacles with a non-zero inside length, sorted; mode 1: every
+    obstacle met, once)."""
+    a = dx * dx + dy * dy + dz * dz
+    seg = math.sqrt(a)
+    n = 0
+    for j in range(big.shape[0]):
+        n = _visit(big[j], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid,
+                   buf, val, n)  # fmt: skip
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    gx1 = org[0] + nx * cell[0]
+    gy1 = org[1] + ny * cell[1]
+    gz1 = org[2] + nz * cell[2]
+    t0, t1 = _slab(ax, dx, org[0] - pad, gx1 + pad, 0.0, 1.0)
+    t0, t1 = _slab(ay, dy, org[1] - pad, gy1 + pad, t0, t1)
+    t0, t1 = _slab(az, dz, org[2] - pad, gz1 + pad, t0, t1)
+    if t0 > t1:
+        return n
+    xa, xb = ax + t0 * dx, ax + t1 * dx
+    i0, i1 = _irange(min(xa, xb) - pad, max(xa, xb) + pad, org[0], cell[0], nx)
+    for ix in range(i0, i1 + 1):
+        u0, u1 = _slab(
+            ax, dx, org[0] + ix * cell[0] - pad, org[0] + (ix + 1) * cell[0] + pad, t0, t1
+        )
+        if u0 > u1:
+            continue
+        ya, yb = ay + u0 * dy, ay + u1 * dy
+        j0, j1 = _irange(min(ya, yb) - pad, max(ya, yb) + pad, org[1], cell[1], ny)
+        for iy in range(j0, j1 + 1):
+            v0, v1 = _slab(
+                ay, dy, org[1] + iy * cell[1] - pad, org[1] + (iy + 1) * cell[1] + pad, u0, u1
+            )
+            if v0 > v1:
+                continue
+            za, zb = az + v0 * dz, az + v1 * dz
+            k0, k1 = _irange(min(za, zb) - pad, max(za, zb) + pad, org[2], cell[2], nz)
+            for iz in range(k0, k1 + 1):
+                c = (ix * ny + iy) * nz + iz
+                for m in range(cstart[c], cstart[c + 1]):
+                    n = _visit(citems[m], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi,
+                               stamp, sid, buf, val, n)  # fmt: skip
+    return n
+
+
+@numba.njit(cache=True)
+def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+             stamp, sid, buf):  # fmt: skip
+    """Obstacles binned in cells within ``pad`` of the segment (each once) -> ``buf[:n]``."""
+    return _walk(1, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart,
+                 citems, big, stamp, sid, buf, sr)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, i0, i1, out):
+    K = sr.shape[0] + blo.shape[0]
+    stamp = np.empty(0, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    val = np.empty(K)
+    pad = _PAD * max(cell[0], max(cell[1], cell[2]))
+    n_seg = W.shape[1] - 1
+    for i in range(i0, i1):
+        inside = 0.0
+        for s in range(n_seg):
+            ax, ay, az = W[i, s, 0], W[i, s, 1], W[i, s, 2]
+            dx = W[i, s + 1, 0] - ax
+            dy = W[i, s + 1, 1] - ay
+            dz = W[i, s + 1, 2] - az
+            n = _walk(0, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart,
+                      citems, big, stamp, 0, buf, val)  # fmt: skip
+            for m in range(n):
+                inside += val[m]
+        out[i] = inside
+
+
+@numba.njit(cache=True, parallel=True)
+def _inside_parallel(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, n_chunks, out):
+    N = W.shape[0]
+    for c in numba.prange(n_chunks):
+        lo = c * N // n_chunks
+        hi = (c + 1) * N // n_chunks
+        _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, lo, hi, out)
+
+
+# --- clearance ---------------------------------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _box_point_dist(px, py, pz, blo, bhi, k):
+    qx = min(max(px, blo[k, 0]), bhi[k, 0]) - px
+    qy = min(max(py, blo[k, 1]), bhi[k, 1]) - py
+    qz = min(max(pz, blo[k, 2]), bhi[k, 2]) - pz
+    return math.sqrt(qx * qx + qy * qy + qz * qz)
+
+
+@numba.njit(cache=True)
+def _seg_dist(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, o, iterations):
+    """Distance (>= 0) of segment to obstacle o's surface, as geometry.path_clearance."""
+    ns = sr.shape[0]
+    if o < ns:
+        mx, my, mz = sc[o, 0] - ax, sc[o, 1] - ay, sc[o, 2] - az
+        dd = dx * dx + dy * dy + dz * dz
+        t = (mx * dx + my * dy + mz * dz) / (dd if dd > 0 else 1.0)
+        t = min(max(t, 0.0), 1.0)
+        ex, ey, ez = mx - t * dx, my - t * dy, mz - t * dz
+        return max(math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o], 0.0)
+    k = o - ns
+    lo, hi = 0.0, 1.0
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(iterations):
+        m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        d1 = _box_point_dist(ax + m1 * dx, ay + m1 * dy, az + m1 * dz, blo, bhi, k)
+        d2 = _box_point_dist(ax + m2 * dx, ay + m2 * dy, az + m2 * dz, blo, bhi, k)
+        if d1 <= d2:
+            hi = m2
+        else:
+            lo = m1
+    t = 0.5 * (lo + hi)
+    return _box_point_dist(ax + t * dx, ay + t * dy, az + t * dz, blo, bhi, k)
+
+
+@numba.njit(cache=True, inline="always")
+def _signed_dist(px, py, pz, sc, sr, blo, bhi, o):
+    ns = sr.shape[0]
+    if o < ns:
+        ex, ey, ez = px - sc[o, 0], py - sc[o, 1], pz - sc[o, 2]
+        return math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o]
+    k = o - ns
+    out2 = 0.0
+    qmax = -math.inf
+    for d in range(3):
+        p = px if d == 0 else (py if d == 1 else pz)
+        q = max(blo[k, d] - p, p - bhi[k, d])
+        qmax = max(qmax, q)
+        if q > 0.0:
+            out2 += q * q
+    return math.sqrt(out2) + min(qmax, 0.0)
+
+
+@numba.njit(cache=True)
+def _reach(org, cell, dims):
+    return math.sqrt((dims[0] * cell[0]) ** 2 + (dims[1] * cell[1]) ** 2 + (dims[2] * cell[2]) ** 2)
+
+
+@numba.njit(cache=True)
+def _clearance_paths(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, iterations, out):
+    K = sr.shape[0] + blo.shape[0]
+    stamp = np.full(K, -1, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    h = max(cell[0], max(cell[1], cell[2]))
+    diag = _reach(org, cell, dims)
+    n_seg = W.shape[1] - 1
+    sid = 0
+    for i in range(W.shape[0]):
+        best = math.inf
+        if K > 0:
+            R = h
+            while True:
+                best = math.inf
+                for s in range(n_seg):
+                    ax, ay, az = W[i, s, 0], W[i, s, 1], W[i, s, 2]
+                    dx = W[i, s + 1, 0] - ax
+                    dy = W[i, s + 1, 1] - ay
+                    dz = W[i, s + 1, 2] - az
+                    n = _collect(
+                        ax, ay, az, dx, dy, dz, R * (1.0 + _PAD), sc, sr, blo, bhi, org, cell,
+                        dims, cstart, citems, big, stamp, sid, buf,
+                    )  # fmt: skip
+                    sid += 1
+                    for m in range(n):
+                        d = _seg_dist(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, buf[m], iterations)
+                        best = min(best, d)
+                if best <= R or R > 2.0 * diag + _far(W, i, org, cell, dims):
+                    break
+                R *= 4.0
+        out[i] = best
+
+
+@numba.njit(cache=True)
+def _far(W, i, org, cell, dims):
+    """Largest distance of path i's points from the grid's lower corner (m)."""
+    f = 0.0
+    for s in range(W.shape[1]):
+        dx, dy, dz = W[i, s, 0] - org[0], W[i, s, 1] - org[1], W[i, s, 2] - org[2]
+        f = max(f, math.sqrt(dx * dx + dy * dy + dz * dz))
+    return f
+
+
+@numba.njit(cache=True)
+def _min_signed(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big):
+    K = sr.shape[0] + blo.shape[0]
+    stamp = np.full(K, -1, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    h = max(cell[0], max(cell[1], cell[2]))
+    diag = _reach(org, cell, dims)
+    far = 0.0
+    for p in range(P.shape[0]):
+        dx, dy, dz = P[p, 0] - org[0], P[p, 1] - org[1], P[p, 2] - org[2]
+        far = max(far, math.sqrt(dx * dx + dy * dy + dz * dz))
+    sid = 0
+    R = h
+    while True:
+        best = math.inf
+        for p in range(P.shape[0]):
+            px, py, pz = P[p, 0], P[p, 1], P[p, 2]
+            n = _collect(
+                px, py, pz, 0.0, 0.0, 0.0, R * (1.0 + _PAD), sc, sr, blo, bhi, org, cell, dims,
+                cstart, citems, big, stamp, sid, buf,
+            )  # fmt: skip
+            sid += 1
+            for m in range(n):
+                best = min(best, _signed_dist(px, py, pz, sc, sr, blo, bhi, buf[m]))
+        if best <= R or R > 2.0 * diag + far:
+            return best
+        R *= 4.0
+
+
+def warm_up() -> None:
+    """Compile (or load from the on-disk cache) the grid kernels."""
+    g = build_grid(np.zeros((1, 3)), np.ones(1), np.full((1, 3), 2.0), np.full((1, 3), 3.0))
+    W = np.array([[[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 0.0, 1.0]]])
+    g.path_inside_length(W)
+    g.path_clearance(W)
+    g.min_signed_distance(W[0])

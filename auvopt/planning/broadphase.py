@@ -42,8 +42,12 @@ BROADPHASE_FROM = 32
 MAX_SPAN = 64
 """An obstacle covering more cells than this is kept in the grid's ``big`` list instead."""
 
-MAX_CELLS_PER_OBSTACLE = 4
+MAX_CELLS_PER_OBSTACLE = 16
 """The grid has at most this many cells per obstacle (and at least 1 cell)."""
+
+CELL_FACTOR = 0.7
+"""Default cell edge = this x ``max(cbrt(V / K), median AABB edge)``: measured best of
+0.25–1 at 1,000, 10,000 and 100,000 random spheres (``docs/guide/large-scenes.md``)."""
 
 _PAD = 1e-7
 """Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
@@ -52,9 +56,14 @@ _PAD = 1e-7
 # --- narrow phase: the exact formulas of kernel._path, one obstacle at a time ------------------
 @numba.njit(cache=True, inline="always")
 def _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, k):
-    mx, my, mz = ax - sc[k, 0], ay - sc[k, 1], az - sc[k, 2]
+    return _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, sc[k, 0], sc[k, 1], sc[k, 2], sr[k])
+
+
+@numba.njit(cache=True, inline="always")
+def _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, cx, cy, cz, r):
+    mx, my, mz = ax - cx, ay - cy, az - cz
     b = dx * mx + dy * my + dz * mz
-    c = mx * mx + my * my + mz * mz - sr[k] * sr[k]
+    c = mx * mx + my * my + mz * mz - r * r
     disc = b * b - a * c
     if disc > 0.0:
         root = math.sqrt(disc)
@@ -66,6 +75,11 @@ def _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, k):
 
 @numba.njit(cache=True, inline="always")
 def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
+    return _box_len_v(ax, ay, az, dx, dy, dz, seg, blo[k], bhi[k])
+
+
+@numba.njit(cache=True, inline="always")
+def _box_len_v(ax, ay, az, dx, dy, dz, seg, blo, bhi):
     t0 = 0.0
     t1 = 1.0
     for d in range(3):
@@ -75,7 +89,7 @@ def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
             p, q = ay, dy
         else:
             p, q = az, dz
-        lo, hi = blo[k, d], bhi[k, d]
+        lo, hi = blo[d], bhi[d]
         if q == 0.0:
             if p <= lo or p >= hi:
                 t1 = -1.0
@@ -96,7 +110,7 @@ def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
 
 # --- the grid ----------------------------------------------------------------------------------
 @numba.njit(cache=True)
-def _bin(lo, hi, org, cell, dims, max_span):
+def _bin(lo, hi, org, cell, dims, max_span, pad):
     K = lo.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
     rng = np.empty((K, 6), dtype=np.int64)
@@ -105,8 +119,8 @@ def _bin(lo, hi, org, cell, dims, max_span):
     for o in range(K):
         span = 1
         for d in range(3):
-            i0 = int(math.floor((lo[o, d] - org[d]) / cell[d]))
-            i1 = int(math.floor((hi[o, d] - org[d]) / cell[d]))
+            i0 = int(math.floor((lo[o, d] - pad - org[d]) / cell[d]))
+            i1 = int(math.floor((hi[o, d] + pad - org[d]) / cell[d]))
             i0 = min(max(i0, 0), dims[d] - 1)
             i1 = min(max(i1, 0), dims[d] - 1)
             rng[o, 2 * d] = i0
@@ -162,6 +176,11 @@ class ObstacleGrid:
     """int32 obstacle indices."""
     big: np.ndarray
     """int32 obstacles checked by every query (AABB over ``MAX_SPAN`` cells)."""
+    occupied: np.ndarray
+    """uint8 bit set, bit c: cell c has items (a cache-resident test before ``cell_start``)."""
+    item: np.ndarray
+    """(n_items, 6) copy of each item's obstacle in cell order (sphere: centre, radius, 0, 0;
+    box: lower, upper): a cell's obstacles are read from contiguous memory."""
 
     @property
     def n_obstacles(self) -> int:
@@ -171,7 +190,7 @@ class ObstacleGrid:
     def nbytes(self) -> int:
         """Memory held by the grid's own arrays (bytes)."""
         return sum(
-            a.nbytes for a in (self.cell_start, self.cell_items, self.big, self.origin, self.cell)
+            a.nbytes for a in (self.cell_start, self.cell_items, self.big, self.occupied, self.item)
         )
 
     def _arrays(self):
@@ -207,9 +226,9 @@ class ObstacleGrid:
         out = np.empty(W.shape[0])
         if W.shape[0] >= PARALLEL_FROM:
             n_chunks = 4 * numba.get_num_threads()
-            _inside_parallel(W, *self._arrays(), n_chunks, out)
+            _inside_parallel(W, *self._arrays(), self.occupied, self.item, n_chunks, out)
         else:
-            _inside_chunk(W, *self._arrays(), 0, W.shape[0], out)
+            _inside_chunk(W, *self._arrays(), self.occupied, self.item, 0, W.shape[0], out)
         return out
 
     def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
@@ -245,9 +264,10 @@ def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
 def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None) -> ObstacleGrid:
     """Bin the obstacles into a uniform grid.
 
-    ``cell_size`` (m) defaults to ``max(cbrt(V / K), median AABB edge)``, V the volume of the
-    obstacles' joint bounding box and K their count — about one obstacle per cell, each over a
-    few cells — enlarged if needed so there are at most ``MAX_CELLS_PER_OBSTACLE * K`` cells.
+    ``cell_size`` (m) defaults to ``CELL_FACTOR * max(cbrt(V / K), median AABB edge)``, V the
+    volume of the obstacles' joint bounding box and K their count — about one obstacle per
+    cell, each over a few cells — enlarged if needed so there are at most
+    ``MAX_CELLS_PER_OBSTACLE * K`` cells.
     """
     sc = np.ascontiguousarray(sphere_c, dtype=np.float64).reshape(-1, 3)
     sr = np.ascontiguousarray(sphere_r, dtype=np.float64).reshape(-1)
@@ -261,7 +281,7 @@ def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = Non
         org, ext = lo.min(axis=0), np.maximum(hi.max(axis=0) - lo.min(axis=0), 1e-9)
     if cell_size is None:
         edge = float(np.median((hi - lo).max(axis=1))) if K else 1.0
-        cell_size = max(float(np.cbrt(np.prod(ext) / max(K, 1))), edge)
+        cell_size = CELL_FACTOR * max(float(np.cbrt(np.prod(ext) / max(K, 1))), edge)
     if not (math.isfinite(cell_size) and cell_size > 0):
         raise ValueError(f"cell_size = {cell_size!r}: must be a finite number > 0")
     h = float(cell_size)
@@ -270,8 +290,14 @@ def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = Non
         h *= 1.25
     dims = np.maximum(np.ceil(ext / h), 1).astype(np.int64)
     cell = np.maximum(ext / dims, 1e-9)
-    start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN)
-    return ObstacleGrid(sc, sr, blo, bhi, org, cell, dims, start, items, big)
+    start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN, _PAD * float(cell.max()))
+    nonempty = np.diff(start) > 0
+    occupied = np.packbits(nonempty, bitorder="little")
+    table = np.zeros((len(lo), 6))
+    table[: len(sr), 0:3], table[: len(sr), 3] = sc, sr
+    table[len(sr) :, 0:3], table[len(sr) :, 3:6] = blo, bhi
+    item = np.ascontiguousarray(table[items])
+    return ObstacleGrid(sc, sr, blo, bhi, org, cell, dims, start, items, big, occupied, item)
 
 
 # --- the walk ----------------------------------------------------------------------------------
@@ -325,6 +351,34 @@ def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid
     for m in range(n, j, -1):
         buf[m] = buf[m - 1]
         val[m] = val[m - 1]
+    buf[j] = o
+    val[j] = v
+    return n + 1
+
+
+@numba.njit(cache=True, inline="always")
+def _visit_item(o, ns, ax, ay, az, dx, dy, dz, a, seg, item, m, buf, val, n):
+    """Mode-0 :func:`_visit` reading the obstacle from its copy ``item[m]`` in cell order:
+    spheres ``(cx, cy, cz, r, -, -)``, boxes ``(lo, hi)``."""
+    if o < ns:
+        if a > 0.0:
+            v = _sphere_len_v(
+                ax, ay, az, dx, dy, dz, a, seg, item[m, 0], item[m, 1], item[m, 2], item[m, 3]
+            )
+        else:
+            v = 0.0
+    else:
+        v = _box_len_v(ax, ay, az, dx, dy, dz, seg, item[m, 0:3], item[m, 3:6])
+    if v == 0.0:
+        return n
+    j = n
+    while j > 0 and buf[j - 1] > o:
+        j -= 1
+    if j > 0 and buf[j - 1] == o:
+        return n
+    for q in range(n, j, -1):
+        buf[q] = buf[q - 1]
+        val[q] = val[q - 1]
     buf[j] = o
     val[j] = v
     return n + 1
@@ -387,13 +441,77 @@ def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cst
                  citems, big, stamp, sid, buf, sr)  # fmt: skip
 
 
+@numba.njit(cache=True, inline="always")
+def _dda_axis(p, q, o, c, i):
+    """Step, parameter of the first cell boundary and parameter per cell along one axis."""
+    if q > 0.0:
+        return 1, (o + (i + 1) * c - p) / q, c / q
+    if q < 0.0:
+        return -1, (o + i * c - p) / q, -c / q
+    return 0, math.inf, math.inf
+
+
 @numba.njit(cache=True)
-def _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, i0, i1, out):
+def _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item,
+         stamp, buf, val):  # fmt: skip
+    """Mode-0 walk by cell traversal (Amanatides & Woo 1987): the cells the segment passes, in
+    order.  Rounding at a cell boundary is covered by the binning pad (``_PAD``)."""
+    a = dx * dx + dy * dy + dz * dz
+    seg = math.sqrt(a)
+    n = 0
+    for j in range(big.shape[0]):
+        n = _visit(big[j], 0, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, 0,
+                   buf, val, n)  # fmt: skip
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    t0, t1 = _slab(ax, dx, org[0], org[0] + nx * cell[0], 0.0, 1.0)
+    t0, t1 = _slab(ay, dy, org[1], org[1] + ny * cell[1], t0, t1)
+    t0, t1 = _slab(az, dz, org[2], org[2] + nz * cell[2], t0, t1)
+    if t0 > t1:
+        return n
+    ix = min(max(int(math.floor((ax + t0 * dx - org[0]) / cell[0])), 0), nx - 1)
+    iy = min(max(int(math.floor((ay + t0 * dy - org[1]) / cell[1])), 0), ny - 1)
+    iz = min(max(int(math.floor((az + t0 * dz - org[2]) / cell[2])), 0), nz - 1)
+    sx, tx, ddx = _dda_axis(ax, dx, org[0], cell[0], ix)
+    sy, ty, ddy = _dda_axis(ay, dy, org[1], cell[1], iy)
+    sz, tz, ddz = _dda_axis(az, dz, org[2], cell[2], iz)
+    while True:
+        c = (ix * ny + iy) * nz + iz
+        if occ[c >> 3] & (1 << (c & 7)):
+            for m in range(cstart[c], cstart[c + 1]):
+                n = _visit_item(citems[m], sr.shape[0], ax, ay, az, dx, dy, dz, a, seg, item, m,
+                       buf, val, n)  # fmt: skip
+        if tx <= ty and tx <= tz:
+            if tx > t1:
+                break
+            ix += sx
+            if ix < 0 or ix >= nx:
+                break
+            tx += ddx
+        elif ty <= tz:
+            if ty > t1:
+                break
+            iy += sy
+            if iy < 0 or iy >= ny:
+                break
+            ty += ddy
+        else:
+            if tz > t1:
+                break
+            iz += sz
+            if iz < 0 or iz >= nz:
+                break
+            tz += ddz
+    return n
+
+
+@numba.njit(cache=True)
+def _inside_chunk(
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, i0, i1, out
+):
     K = sr.shape[0] + blo.shape[0]
     stamp = np.empty(0, dtype=np.int64)
     buf = np.empty(K, dtype=np.int32)
     val = np.empty(K)
-    pad = _PAD * max(cell[0], max(cell[1], cell[2]))
     n_seg = W.shape[1] - 1
     for i in range(i0, i1):
         inside = 0.0
@@ -402,20 +520,24 @@ def _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, i0,
             dx = W[i, s + 1, 0] - ax
             dy = W[i, s + 1, 1] - ay
             dz = W[i, s + 1, 2] - az
-            n = _walk(0, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart,
-                      citems, big, stamp, 0, buf, val)  # fmt: skip
+            n = _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems,
+                     big, occ, item, stamp, buf, val)  # fmt: skip
             for m in range(n):
                 inside += val[m]
         out[i] = inside
 
 
 @numba.njit(cache=True, parallel=True)
-def _inside_parallel(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, n_chunks, out):
+def _inside_parallel(
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, n_chunks, out
+):
     N = W.shape[0]
     for c in numba.prange(n_chunks):
         lo = c * N // n_chunks
         hi = (c + 1) * N // n_chunks
-        _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, lo, hi, out)
+        _inside_chunk(
+            W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, lo, hi, out
+        )
 
 
 # --- clearance ---------------------------------------------------------------------------------

@@ -1,0 +1,139 @@
+"""Broad phase (issue 18): the grid gives the brute force's answers, bit for bit.
+
+Independent references: the numba brute-force kernel (every obstacle), the numpy reference of
+:mod:`auvopt.planning.geometry`, and dense sampling along the segments.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from auvopt import AUVPathProblem, load_scenario
+from auvopt.benchmarks.scenes import random_sphere_scene
+from auvopt.planning import geometry, kernel
+from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
+from auvopt.planning.scenario import shipped_scenarios
+
+
+def _obstacles(seed, n_sph, n_box, extent=100.0, size=15.0):
+    rng = np.random.default_rng(seed)
+    sc = rng.uniform(0, extent, (n_sph, 3))
+    sr = rng.uniform(0.5, size, n_sph)
+    lo = rng.uniform(0, extent, (n_box, 3))
+    hi = lo + rng.uniform(0.5, size, (n_box, 3))
+    return sc, sr, lo, hi
+
+
+def _paths(seed, n, n_pts, extent=100.0):
+    rng = np.random.default_rng(seed)
+    W = rng.uniform(-10, extent + 10, (n, n_pts, 3))
+    # degenerate and axis-parallel segments, grid-aligned coordinates
+    W[0, 1] = W[0, 0]
+    W[1, 1, 1:] = W[1, 0, 1:]
+    W[2, :, 2] = 50.0
+    W[3] = np.round(W[3] / 10.0) * 10.0
+    return W
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n_sph=st.integers(0, 120),
+    n_box=st.integers(0, 120),
+    cell=st.one_of(st.none(), st.floats(0.5, 200.0)),
+)
+def test_inside_length_is_bit_identical_to_brute_force(seed, n_sph, n_box, cell):
+    sc, sr, lo, hi = _obstacles(seed, n_sph, n_box)
+    grid = build_grid(sc, sr, lo, hi, cell_size=cell)
+    W = _paths(seed + 1, 12, 5)
+    brute = kernel.evaluate_paths(W, sc, sr, lo, hi, 1.0, 1.0)[:, 2]
+    assert np.array_equal(grid.path_inside_length(W), brute)
+    ref = geometry.path_terms(W, sc, sr, lo, hi, 1.0, 1.0).collision_length
+    np.testing.assert_allclose(grid.path_inside_length(W), ref, rtol=0, atol=1e-10)
+
+
+def test_segments_along_cell_faces_and_through_corners():
+    # a grid of unit cubes touching each other: segments along faces and through corners
+    g = np.arange(0.0, 10.0, 2.0)
+    lo = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    hi = lo + 1.0
+    sc, sr = np.zeros((0, 3)), np.zeros(0)
+    grid = build_grid(sc, sr, lo, hi, cell_size=1.0)
+    A = np.array([[0.5, 0.5, -1.0], [0.0, 0.0, 0.0], [0.5, -1, 0.5], [1.0, 1.0, 1.0], [0, 0, 0]])
+    B = np.array([[0.5, 0.5, 11.0], [9.0, 9.0, 9.0], [0.5, 11, 0.5], [1.0, 1.0, 9.0], [1, 1, 1]])
+    got = grid.segment_inside_length(A, B)
+    ref = geometry.box_inside_length(A, B, lo, hi).sum(-1)
+    np.testing.assert_allclose(got, ref, atol=1e-12)
+    assert got[0] == pytest.approx(5.0) and got[2] == pytest.approx(5.0)
+    assert got[4] == pytest.approx(np.sqrt(3.0))
+
+
+def test_batch_query_matches_dense_sampling():
+    sc, sr, lo, hi = _obstacles(3, 100, 100)
+    grid = build_grid(sc, sr, lo, hi)
+    rng = np.random.default_rng(4)
+    A = rng.uniform(0, 100, (30, 3))
+    B = rng.uniform(0, 100, (30, 3))
+    t = (np.arange(4000) + 0.5) / 4000
+    P = A[:, None] + t[:, None] * (B - A)[:, None]
+    in_s = (np.linalg.norm(P[:, :, None] - sc, axis=-1) < sr).sum(-1)
+    in_b = np.all((P[:, :, None] > lo) & (P[:, :, None] < hi), axis=-1).sum(-1)
+    sampled = (in_s + in_b).mean(axis=1) * np.linalg.norm(B - A, axis=1)
+    np.testing.assert_allclose(grid.segment_inside_length(A, B), sampled, atol=0.5)
+    with pytest.raises(ValueError, match="expected two"):
+        grid.segment_inside_length(A, B[:3])
+
+
+@pytest.mark.parametrize("name", shipped_scenarios())
+def test_shipped_scenes_identical_with_and_without_grid(name):
+    sc = load_scenario(name)
+    default = AUVPathProblem(sc, broadphase="none")  # today's code path
+    grid = AUVPathProblem(sc, broadphase="grid")
+    assert AUVPathProblem(sc).broadphase == (
+        "grid" if sc.n_obstacles >= BROADPHASE_FROM else "none"
+    )
+    rng = np.random.default_rng(0)
+    X = rng.uniform(default.xl, default.xu, (3000, default.n_var))  # parallel kernel too
+    a, b = default.terms(X), grid.terms(X)
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+    np.testing.assert_array_equal(default.clearances(X[:64]), grid.clearances(X[:64]))
+
+
+def test_large_scene_problem_uses_grid_and_matches_brute_force():
+    sc = random_sphere_scene(3000, seed=2, n_waypoints=4)
+    auto, none = AUVPathProblem(sc), AUVPathProblem(sc, broadphase="none")
+    assert auto.broadphase == "grid" and none.grid is None
+    rng = np.random.default_rng(1)
+    X = rng.uniform(auto.xl, auto.xu, (200, auto.n_var))
+    for key, v in auto.terms(X).items():
+        assert np.array_equal(v, none.terms(X)[key]), key
+    with pytest.raises(ValueError, match="broadphase = 'bvh'"):
+        AUVPathProblem(sc, broadphase="bvh")
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_sph=st.integers(0, 80), n_box=st.integers(0, 80))
+def test_path_clearance_matches_reference(seed, n_sph, n_box):
+    sc, sr, lo, hi = _obstacles(seed, n_sph, n_box, size=4.0)
+    grid = build_grid(sc, sr, lo, hi)
+    rng = np.random.default_rng(seed)
+    P = rng.uniform(-300, 400, (10, 3))  # far outside too: the search radius has to grow
+    W = np.stack([P, P + rng.normal(0, 5, (10, 3)), P + rng.normal(0, 9, (10, 3))], axis=1)
+    ref = geometry.path_clearance(W, sc, sr, lo, hi)
+    np.testing.assert_allclose(grid.path_clearance(W), ref, rtol=0, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_sph=st.integers(0, 80), n_box=st.integers(0, 80))
+def test_min_signed_distance_matches_dense_formula(seed, n_sph, n_box):
+    sc, sr, lo, hi = _obstacles(seed, n_sph, n_box)
+    grid = build_grid(sc, sr, lo, hi)
+    P = np.random.default_rng(seed).uniform(-200, 300, (40, 3))
+    d = [np.linalg.norm(P[:, None] - sc, axis=-1) - sr] if n_sph else []
+    if n_box:
+        q = np.maximum(lo - P[:, None], P[:, None] - hi)
+        d.append(np.linalg.norm(np.maximum(q, 0), axis=-1) + np.minimum(q.max(-1), 0))
+    ref = min(float(x.min()) for x in d) if d else np.inf
+    assert grid.min_signed_distance(P) == pytest.approx(ref, abs=1e-9)

@@ -26,6 +26,10 @@ __all__ = [
     "wrap_angle",
 ]
 
+CHUNK_ELEMENTS = 1 << 18
+""":func:`path_clearance` handles obstacles in chunks of at most this many (segment, obstacle)
+pairs, so its memory is bounded whatever the obstacle count."""
+
 FEASIBILITY_TOL = 1e-9
 """A path is feasible when its total violation V is at most this (SPEC §4), everywhere."""
 
@@ -133,20 +137,25 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
 
     0 when a path touches or enters an obstacle; ``inf`` without obstacles.  Sphere: exact
     point-segment distance minus the radius.  Box: the distance to a convex set along a segment
-    is convex in the segment parameter: :func:`segment_box_closest`.
+    is convex in the segment parameter: :func:`segment_box_closest`.  Obstacles are taken in
+    chunks of ``CHUNK_ELEMENTS`` (segment, obstacle) pairs (bounded memory); the broad-phase
+    version is :meth:`auvopt.planning.broadphase.ObstacleGrid.path_clearance`.
     """
     W = np.asarray(W, dtype=float)
     A, B = W[:, :-1], W[:, 1:]
     best = np.full(W.shape[0], np.inf)
-    if len(sphere_r):
+    # obstacles in chunks: temporaries of at most about CHUNK_ELEMENTS x 3 floats (issue 18)
+    step = max(1, CHUNK_ELEMENTS // max(A.shape[0] * A.shape[1], 1))
+    for k in range(0, len(sphere_r), step):
+        c, r = sphere_c[k : k + step], sphere_r[k : k + step]
         D = (B - A)[..., None, :]
-        M = sphere_c - A[..., None, :]
+        M = c - A[..., None, :]
         dd = np.sum(D * D, axis=-1)
         t = np.clip(np.sum(M * D, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-        dist = np.linalg.norm(M - t[..., None] * D, axis=-1) - sphere_r
+        dist = np.linalg.norm(M - t[..., None] * D, axis=-1) - r
         best = np.minimum(best, np.maximum(dist, 0.0).min(axis=(-1, -2)))
-    if len(box_lo):
-        q, p = segment_box_closest(A, B, box_lo, box_hi, iterations)
+    for k in range(0, len(box_lo), step):
+        q, p = segment_box_closest(A, B, box_lo[k : k + step], box_hi[k : k + step], iterations)
         best = np.minimum(best, np.linalg.norm(q - p, axis=-1).min(axis=(-1, -2)))
     return best
 

@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from auvopt.guidance.lookahead import segment_angles
+from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
 from auvopt.sim.integrator import N_Z, closed_loop
 from auvopt.sim.report import TrackingReport
 from auvopt.sim.settings import SettingsError, TrackingSettings
@@ -93,9 +94,14 @@ def obstacle_clearance(points: np.ndarray, scenario) -> float:
     """Smallest signed distance (m) of ``points`` ``(N, 3)`` to the non-inflated obstacles.
 
     Sphere: ``‖p − c‖ − r``; box: the exact signed distance of an axis-aligned box (negative
-    inside).  ``inf`` without obstacles.
+    inside).  ``inf`` without obstacles.  From ``BROADPHASE_FROM`` obstacles on, the same
+    formulas on the candidates of a grid (:mod:`auvopt.planning.broadphase`).
     """
     P = np.asarray(points, dtype=float)
+    if scenario.n_obstacles >= BROADPHASE_FROM:
+        # broad phase: O(obstacles) memory, no array of size points x obstacles (issue 18)
+        grid = build_grid(*scenario.sphere_arrays(inflated=False), *scenario.box_arrays(False))
+        return grid.min_signed_distance(P)
     best = math.inf
     centres, radii = scenario.sphere_arrays(inflated=False)
     if len(radii):

@@ -198,3 +198,22 @@ def test_shipped_files_are_package_data():
     root = Path(__file__).resolve().parents[1]
     assert (root / "problems" / "space1.toml").is_file()
     assert all(p.suffix == ".toml" for p in (root / "problems").iterdir())
+
+
+def test_large_scenario_file_parsed_by_the_fast_parser_loads_equal(tmp_path):
+    from auvopt.benchmarks.scenes import random_sphere_scene
+    from auvopt.planning import scenario as scenario_mod
+
+    scene = random_sphere_scene(12_000, seed=5)
+    text = scene.to_toml()
+    assert len(text) >= scenario_mod.FAST_TOML_FROM  # the rtoml path is the one exercised
+    path = tmp_path / "big.toml"
+    path.write_text(text)
+    assert load_scenario(path) == scene
+    bad = text.replace("radius = ", "radius = -", 1)
+    path.write_text(bad)
+    with pytest.raises(ScenarioError, match=r"sphere 0 radius = -"):
+        load_scenario(path)
+    path.write_text(text + "[[obstacles\n")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(path)

@@ -11,6 +11,7 @@ degrees in the file only where a key ends in ``_deg``.
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -146,13 +147,26 @@ class Scenario:
     def from_toml(cls, text: str, source: str = "<string>") -> Scenario:
         """Parse and validate scenario TOML text (``source`` names it in error messages)."""
         try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
+            data = _parse_toml(text)
+        except ValueError as exc:  # tomllib.TOMLDecodeError, rtoml.TomlParsingError
             raise ScenarioError(source, "<file>", "", f"not valid TOML ({exc})") from None
         return _from_dict(data, source, text)
 
 
 # --- loading ---------------------------------------------------------------------------------
+FAST_TOML_FROM = 1 << 20
+"""Texts of at least this many characters (about 10,000 obstacles) are parsed by ``rtoml``
+(compiled, about 7x faster than the standard library's ``tomllib``), smaller ones by ``tomllib``."""
+
+
+def _parse_toml(text: str) -> dict:
+    if len(text) >= FAST_TOML_FROM:
+        import rtoml
+
+        return rtoml.loads(text)
+    return tomllib.loads(text)
+
+
 def _shipped_dir():
     """Where the shipped ``problems/*.toml`` are: package data ``auvopt.problems`` in an
     installed wheel, the top-level ``problems/`` folder in a source tree or editable install."""
@@ -214,8 +228,9 @@ def _from_dict(data: dict, source: str, text: str) -> Scenario:
     obstacles = data.get("obstacles", [])
     if not isinstance(obstacles, list):
         raise ScenarioError(source, "obstacles", obstacles, "must be an array of tables")
-    spheres, boxes = [], []
-    for i, ob in enumerate(obstacles):
+    fast = _fast_obstacles(obstacles)
+    spheres, boxes = fast if fast is not None else ([], [])
+    for i, ob in enumerate(obstacles if fast is None else ()):
         key = f"obstacles[{i}]"
         if not isinstance(ob, dict):
             raise ScenarioError(source, key, ob, "must be a table")
@@ -257,6 +272,36 @@ def _from_dict(data: dict, source: str, text: str) -> Scenario:
         source=source,
         toml_text=text,
     )
+
+
+def _fast_obstacles(obstacles: list) -> tuple[list, list] | None:
+    """The obstacles when every one is well-formed, checked in bulk (numpy); else None, and the
+    one-by-one loop of :func:`_from_dict` names the first bad key and value."""
+    if not all(type(ob) is dict for ob in obstacles):
+        return None
+    sph = [ob for ob in obstacles if ob.get("type") == "sphere"]
+    box = [ob for ob in obstacles if ob.get("type") == "box"]
+    if len(sph) + len(box) != len(obstacles):
+        return None
+    if any(ob.keys() != _OBSTACLE_KEYS["sphere"] for ob in sph) or any(
+        ob.keys() != _OBSTACLE_KEYS["box"] for ob in box
+    ):
+        return None
+    centres = [ob["center"] for ob in sph]
+    radii = [ob["radius"] for ob in sph]
+    lows, highs = [ob["lower"] for ob in box], [ob["upper"] for ob in box]
+    vectors = centres + lows + highs
+    if not all(type(v) is list and len(v) == 3 for v in vectors):
+        return None
+    if not set(map(type, itertools.chain(radii, *vectors))) <= {int, float}:
+        return None
+    C, R = np.array(centres, dtype=float).reshape(-1, 3), np.array(radii, dtype=float)
+    L, H = np.array(lows, dtype=float).reshape(-1, 3), np.array(highs, dtype=float).reshape(-1, 3)
+    if not all(np.isfinite(a).all() for a in (C, R, L, H)):
+        return None
+    spheres = [Sphere(tuple(c), r) for c, r in zip(C.tolist(), R.tolist(), strict=True)]
+    boxes = [Box(tuple(lo), tuple(hi)) for lo, hi in zip(L.tolist(), H.tolist(), strict=True)]
+    return spheres, boxes
 
 
 def _reject_unknown(table: dict, known: set, source: str, prefix: str) -> None:
@@ -330,6 +375,32 @@ def _validate(s: Scenario) -> None:
     for key, v in (("max_turn_deg", s.max_turn), ("max_pitch_deg", s.max_pitch)):
         if not (math.isfinite(v) and 0 < v <= math.pi + 1e-12):
             raise ScenarioError(src, f"mission.{key}", math.degrees(v), "must be in (0, 180]")
+    _validate_obstacles(s)
+    if s.start == s.goal:
+        raise ScenarioError(src, "mission.goal", list(s.goal), "must differ from mission.start")
+    for key, p in (("mission.start", s.start), ("mission.goal", s.goal)):
+        if not all(lo <= v <= hi for v, lo, hi in zip(p, s.lower, s.upper, strict=True)):
+            raise ScenarioError(src, key, list(p), "must lie inside the space")
+        hit = _inside_obstacle(s, np.array(p))
+        if hit is not None:
+            raise ScenarioError(src, key, list(p), f"lies inside inflated obstacle {hit}")
+
+
+def _validate_obstacles(s: Scenario) -> None:
+    """Every obstacle at once (numpy); the first bad one is then named by the scalar checks."""
+    src = s.source
+    try:
+        c = np.array([sp.center for sp in s.spheres], dtype=float).reshape(-1, 3)
+        r = np.array([sp.radius for sp in s.spheres], dtype=float)
+        lo = np.array([b.lower for b in s.boxes], dtype=float).reshape(-1, 3)
+        hi = np.array([b.upper for b in s.boxes], dtype=float).reshape(-1, 3)
+        typed = all(_is_number(sp.radius) for sp in s.spheres)
+        ok = typed and np.isfinite(c).all() and np.isfinite(r).all() and (r > 0).all()
+        ok = ok and np.isfinite(lo).all() and np.isfinite(hi).all() and (lo < hi).all()
+    except (TypeError, ValueError):  # ragged or non-numeric: find it below
+        ok = False
+    if ok:
+        return
     for i, sp in enumerate(s.spheres):
         _finite3(s, f"sphere {i}: center", sp.center)
         if not (_is_number(sp.radius) and math.isfinite(sp.radius) and sp.radius > 0):
@@ -341,24 +412,17 @@ def _validate(s: Scenario) -> None:
             raise ScenarioError(
                 src, f"box {i} upper", list(b.upper), f"must exceed lower {list(b.lower)} per axis"
             )
-    if s.start == s.goal:
-        raise ScenarioError(src, "mission.goal", list(s.goal), "must differ from mission.start")
-    for key, p in (("mission.start", s.start), ("mission.goal", s.goal)):
-        if not all(lo <= v <= hi for v, lo, hi in zip(p, s.lower, s.upper, strict=True)):
-            raise ScenarioError(src, key, list(p), "must lie inside the space")
-        hit = _inside_obstacle(s, np.array(p))
-        if hit is not None:
-            raise ScenarioError(src, key, list(p), f"lies inside inflated obstacle {hit}")
 
 
 def _inside_obstacle(s: Scenario, p: np.ndarray) -> str | None:
-    m = s.safety_margin
-    for i, sp in enumerate(s.spheres):
-        if np.linalg.norm(p - np.array(sp.center)) < sp.radius + m:
-            return f"sphere {i}"
-    for i, b in enumerate(s.boxes):
-        if np.all(p > np.array(b.lower) - m) and np.all(p < np.array(b.upper) + m):
-            return f"box {i}"
+    c, r = s.sphere_arrays(inflated=True)
+    hit = np.flatnonzero(np.linalg.norm(p - c, axis=1) < r)
+    if hit.size:
+        return f"sphere {hit[0]}"
+    lo, hi = s.box_arrays(inflated=True)
+    hit = np.flatnonzero(np.all(p > lo, axis=1) & np.all(p < hi, axis=1))
+    if hit.size:
+        return f"box {hit[0]}"
     return None
 
 

@@ -61,6 +61,15 @@ def _budget_evals(budget, pop: int) -> int:
     return budget.n_evals if budget.n_evals is not None else budget.n_gen * pop
 
 
+def _add_no_figures(p) -> None:
+    p.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_false",
+        help="write the JSON only, no PNG figures (batch work)",
+    )
+
+
 # --- plan --------------------------------------------------------------------------------------
 def cmd_plan(args) -> int:
     from auvopt.experiments.output import AtomicOutput
@@ -83,14 +92,15 @@ def cmd_plan(args) -> int:
     json_path = Path(args.json) if args.json else out_dir / "plan.json"
     with AtomicOutput() as out:
         out.write_json(json_path, result.to_dict())
-        label = f"{args.algorithm} (F = {result.fitness:.4f})"
-        out.save_figure(
-            out_dir / "plan_path.png", paths_figure(scenario, {label: result.waypoints})
-        )
-        fig = convergence_figure(
-            scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
-        )
-        out.save_figure(out_dir / "plan_convergence.png", fig)
+        if args.figures:
+            label = f"{args.algorithm} (F = {result.fitness:.4f})"
+            out.save_figure(
+                out_dir / "plan_path.png", paths_figure(scenario, {label: result.waypoints})
+            )
+            fig = convergence_figure(
+                scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
+            )
+            out.save_figure(out_dir / "plan_convergence.png", fig)
     rep = result.report
     print(
         f"{scenario.name}: {args.algorithm}, seed {args.seed}, "
@@ -149,7 +159,7 @@ def cmd_track(args) -> int:
     json_path = Path(args.json) if args.json else out_dir / "track.json"
     with AtomicOutput() as out:
         out.write_json(json_path, {"plan": str(args.plan), **report.to_dict()})
-        for name, fig in tracking_figures(report, scenario).items():
+        for name, fig in (tracking_figures(report, scenario) if args.figures else {}).items():
             out.save_figure(out_dir / f"track_{name}.png", fig)
     ttg = "not reached" if report.time_to_goal is None else f"{report.time_to_goal:.1f} s"
     print(f"{scenario.name}: tracked {data.get('algorithm', '?')} plan — {report.status}")
@@ -281,12 +291,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=1, help="random seed (1)")
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")
+    _add_no_figures(p)
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("track", help="verify a planned path by closed-loop tracking")
     p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
     p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
     p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
+    _add_no_figures(p)
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, setup_axes_3d
+from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, lod_note, setup_axes_3d
 
 __all__ = [
     "controls_figure",
@@ -59,7 +59,7 @@ def trajectory_3d_figure(report, scenario=None) -> Figure:
     ax = fig.add_subplot(projection="3d")
     W, X = report.waypoints, report.states
     if scenario is not None:
-        draw_obstacles_3d(ax, scenario, inflated=False, alpha=0.22)
+        draw_obstacles_3d(ax, scenario, inflated=False, alpha=0.22, focus=W)
         setup_axes_3d(ax, scenario)
     else:
         pts = np.vstack([W, X[:, :3]])
@@ -79,7 +79,15 @@ def trajectory_3d_figure(report, scenario=None) -> Figure:
     where = f" — {scenario.name}" if scenario is not None else ""
     ax.set_title(f"Closed-loop tracking{where} ({_status(report)})")
     ax.legend(loc="upper left", fontsize=8)
+    _note(fig, scenario)
     return fig
+
+
+def _note(fig, scenario) -> None:
+    """The level-of-detail caption of a large scene (:func:`auvopt.experiments.scene.lod_note`)."""
+    note = lod_note(scenario) if scenario is not None else ""
+    if note:
+        fig.text(0.5, 0.002, note, ha="center", va="bottom", fontsize=8, style="italic")
 
 
 def projections_figure(report, scenario=None) -> Figure:
@@ -90,7 +98,7 @@ def projections_figure(report, scenario=None) -> Figure:
     W, X = report.waypoints, report.states
     for ax, plane, (i, j) in zip(axes, ("xy", "xz", "yz"), ((0, 1), (0, 2), (1, 2)), strict=True):
         if scenario is not None:
-            draw_obstacles_2d(ax, scenario, plane, inflated=False, alpha=0.3)
+            draw_obstacles_2d(ax, scenario, plane, inflated=False, alpha=0.3, focus=W)
         else:
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_xlabel(_AXIS[i])
@@ -106,6 +114,7 @@ def projections_figure(report, scenario=None) -> Figure:
     axes[0].legend(loc="best", fontsize=8)
     where = f" — {scenario.name}" if scenario is not None else ""
     fig.suptitle(f"Planned vs tracked path, projections{where} (obstacles not inflated)")
+    _note(fig, scenario)
     return fig
 
 

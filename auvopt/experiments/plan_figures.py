@@ -8,7 +8,7 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, setup_axes_3d
+from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, lod_note, setup_axes_3d
 
 __all__ = ["convergence_figure", "paths_figure"]
 
@@ -20,11 +20,12 @@ def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = 
     fig.get_layout_engine().set(wspace=0.08)
     gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
-    draw_obstacles_3d(ax3, scenario)
+    focus = np.vstack([np.asarray(P, dtype=float) for P in paths.values()]) if paths else None
+    draw_obstacles_3d(ax3, scenario, focus=focus)
     axes2 = [fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])]
     for ax, plane in zip(axes2, ("xy", "xz"), strict=True):
-        draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12)
-        draw_obstacles_2d(ax, scenario, plane)
+        draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12, focus=focus)
+        draw_obstacles_2d(ax, scenario, plane, focus=focus)
     colors = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (label, P) in enumerate(paths.items()):
         P = np.asarray(P)
@@ -45,6 +46,9 @@ def paths_figure(scenario, paths: Mapping[str, np.ndarray], title: str | None = 
     axes2[1].set_title("side view (xz), depth down")
     ax3.legend(loc="upper left", fontsize=8)
     fig.suptitle(title or f"Planned paths — {scenario.name} (obstacles: grey/brown; light: margin)")
+    note = lod_note(scenario)
+    if note:
+        fig.text(0.5, 0.002, note, ha="center", va="bottom", fontsize=8, style="italic")
     return fig
 
 

@@ -6,11 +6,33 @@ Shared by the planning and the tracking figures so that every 3D view looks the 
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colors as mpl_colors
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from auvopt.planning.scenario import Scenario
 
-__all__ = ["draw_obstacles_2d", "draw_obstacles_3d", "setup_axes_3d"]
+__all__ = [
+    "MAX_SURFACES_3D",
+    "SMALL_SCENE",
+    "draw_obstacles_2d",
+    "draw_obstacles_3d",
+    "lod_note",
+    "setup_axes_3d",
+]
+
+SMALL_SCENE = 200
+"""Scenes with at most this many obstacles are drawn exactly as always (one surface or patch per
+obstacle, 24 x 12 sphere mesh).  Larger ones use the level of detail below (issue 18)."""
+
+MAX_SURFACES_3D = 300
+"""Large scenes, 3D: at most this many obstacles as (coarse, 10 x 6) surfaces in one merged
+collection, chosen by size and nearness to the path; every other one is a dot (one scatter)."""
+
+MAX_DOTS_3D = 20000
+"""Large scenes, 3D: at most this many further obstacles as dots (an even subsample beyond)."""
+
+MAX_2D = 10000
+"""Large scenes, 2D views: the this many obstacles nearest the path (relative to size)."""
 
 SPHERE_COLOR = "tab:gray"
 BOX_COLOR = "tab:brown"
@@ -18,8 +40,105 @@ BOX_COLOR = "tab:brown"
 _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
-def draw_obstacles_3d(ax, scenario: Scenario, inflated: bool = False, alpha: float = 0.25):
-    """Spheres as surfaces and boxes as shaded faces, to scale (inflated by the margin or not)."""
+def _rank(scenario: Scenario, focus, inflated: bool) -> np.ndarray:
+    """Obstacle indices (spheres, then boxes) best first: smallest distance to the ``focus``
+    polyline (or the start-goal line) relative to the obstacle's size."""
+    c, r = scenario.sphere_arrays(inflated=inflated)
+    lo, hi = scenario.box_arrays(inflated=inflated)
+    centres = np.concatenate([c, (lo + hi) / 2]).reshape(-1, 3)
+    size = np.concatenate([r, np.linalg.norm(hi - lo, axis=1) / 2])
+    P = np.asarray(focus if focus is not None else [scenario.start, scenario.goal], dtype=float)
+    P = P.reshape(-1, 3)
+    dist = np.full(len(centres), np.inf)
+    for a, b in zip(P[:-1], P[1:], strict=True) if len(P) > 1 else [(P[0], P[0])]:
+        d = b - a
+        t = np.clip((centres - a) @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
+        dist = np.minimum(dist, np.linalg.norm(centres - a - t[:, None] * d, axis=1))
+    return np.argsort(np.maximum(dist - size, 0.0) / size, kind="stable")
+
+
+def lod_note(scenario: Scenario) -> str:
+    """The caption stating the level of detail of a large scene ("" for a small one)."""
+    n = scenario.n_obstacles
+    if n <= SMALL_SCENE:
+        return ""
+    dots = min(n - MAX_SURFACES_3D, MAX_DOTS_3D)
+    return (
+        f"{n:,} obstacles — 3D: the {MAX_SURFACES_3D} nearest the path (relative to size) "
+        f"as surfaces, {dots:,} more as dots"
+        + (f" (an even subsample of {n - MAX_SURFACES_3D:,})" if dots < n - MAX_SURFACES_3D else "")
+        + (f"; 2D views: the {MAX_2D:,} nearest the path" if n > MAX_2D else "; 2D views: all")
+    )
+
+
+def _sphere_quads(c, r, nu: int = 10, nv: int = 6) -> np.ndarray:
+    """Quadrilaterals ``(k * nu * nv, 4, 3)`` of coarse spheres."""
+    u = np.linspace(0, 2 * np.pi, nu + 1)
+    v = np.linspace(0, np.pi, nv + 1)
+    U, V = np.meshgrid(u, v, indexing="ij")
+    unit = np.stack([np.cos(U) * np.sin(V), np.sin(U) * np.sin(V), np.cos(V)], -1)
+    quad = np.stack([unit[:-1, :-1], unit[1:, :-1], unit[1:, 1:], unit[:-1, 1:]], 2)
+    quad = quad.reshape(-1, 4, 3)
+    return (c[:, None, None] + r[:, None, None, None] * quad[None]).reshape(-1, 4, 3)
+
+
+def _box_quads(lo, hi) -> np.ndarray:
+    corners = np.stack(
+        [
+            np.where(np.array([x, y, z]) == 1, hi, lo)
+            for x in (0, 1)
+            for y in (0, 1)
+            for z in (0, 1)
+        ],
+        axis=1,
+    )
+    faces = np.array(
+        [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4], [1, 3, 7, 5]]
+    )
+    return corners[:, faces].reshape(-1, 4, 3)
+
+
+def _draw_large_3d(ax, scenario, inflated, alpha, focus):
+    c, r = scenario.sphere_arrays(inflated=inflated)
+    lo, hi = scenario.box_arrays(inflated=inflated)
+    order = _rank(scenario, focus, inflated)
+    near, rest = order[:MAX_SURFACES_3D], order[MAX_SURFACES_3D:]
+    ns = len(r)
+    s_idx, b_idx = near[near < ns], near[near >= ns] - ns
+    light = np.array([0.4, -0.5, -0.75])
+    for quads, color in ((_sphere_quads(c[s_idx], r[s_idx]), SPHERE_COLOR),
+                         (_box_quads(lo[b_idx], hi[b_idx]), BOX_COLOR)):  # fmt: skip
+        if not len(quads):
+            continue
+        normal = np.cross(quads[:, 1] - quads[:, 0], quads[:, 3] - quads[:, 0])
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+        shade = 0.55 + 0.45 * np.abs(normal @ (light / np.linalg.norm(light)))
+        rgb = np.array(mpl_colors.to_rgb(color))
+        ax.add_collection3d(
+            Poly3DCollection(
+                quads, facecolors=np.clip(shade[:, None] * rgb, 0, 1), alpha=alpha, linewidths=0
+            )
+        )
+    if len(rest) > MAX_DOTS_3D:
+        rest = rest[np.linspace(0, len(rest) - 1, MAX_DOTS_3D).astype(int)]
+    centres = np.concatenate([c, (lo + hi) / 2]).reshape(-1, 3)[rest]
+    colors = np.where(rest < ns, SPHERE_COLOR, BOX_COLOR)
+    ax.scatter(*centres.T, s=1.5, c=list(colors), alpha=min(1.0, 2 * alpha), depthshade=False,
+               linewidths=0)  # fmt: skip
+
+
+def draw_obstacles_3d(
+    ax, scenario: Scenario, inflated: bool = False, alpha: float = 0.25, focus=None
+):
+    """Spheres as surfaces and boxes as shaded faces, to scale (inflated by the margin or not).
+
+    Above ``SMALL_SCENE`` obstacles: the ``MAX_SURFACES_3D`` nearest the ``focus`` polyline
+    ``(N, 3)`` (default: the start-goal line) relative to their size as coarse surfaces in one
+    merged collection, the others as dots (see :func:`lod_note` for the figure's caption).
+    """
+    if scenario.n_obstacles > SMALL_SCENE:
+        _draw_large_3d(ax, scenario, inflated, alpha, focus)
+        return
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
     centers, radii = scenario.sphere_arrays(inflated=inflated)
     for c, r in zip(centers, radii, strict=True):
@@ -64,19 +183,53 @@ def setup_axes_3d(ax, scenario: Scenario, title: str = ""):
         ax.set_title(title)
 
 
-def draw_obstacles_2d(ax, scenario: Scenario, plane: str, inflated: bool = False, alpha=0.3):
-    """Obstacle outlines projected on ``plane`` ("xy", "xz" or "yz"), to scale."""
+def draw_obstacles_2d(
+    ax, scenario: Scenario, plane: str, inflated: bool = False, alpha=0.3, focus=None
+):
+    """Obstacle outlines projected on ``plane`` ("xy", "xz" or "yz"), to scale.
+
+    Above ``SMALL_SCENE`` obstacles: two merged collections, of at most the ``MAX_2D`` obstacles
+    nearest the ``focus`` polyline (relative to size; default the start-goal line)."""
+    from matplotlib.collections import EllipseCollection, PolyCollection
     from matplotlib.patches import Circle, Rectangle
 
     i, j = _PLANES[plane]
     centers, radii = scenario.sphere_arrays(inflated=inflated)
-    for c, r in zip(centers, radii, strict=True):
-        ax.add_patch(Circle((c[i], c[j]), r, color=SPHERE_COLOR, alpha=alpha, lw=0))
     lows, highs = scenario.box_arrays(inflated=inflated)
-    for lo, hi in zip(lows, highs, strict=True):
-        ax.add_patch(
-            Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], color=BOX_COLOR, alpha=alpha)
-        )
+    if scenario.n_obstacles > SMALL_SCENE:
+        keep = _rank(scenario, focus, inflated)[:MAX_2D]
+        ns = len(radii)
+        centers, radii = centers[keep[keep < ns]], radii[keep[keep < ns]]
+        lows, highs = lows[keep[keep >= ns] - ns], highs[keep[keep >= ns] - ns]
+        if len(radii):
+            ax.add_collection(
+                EllipseCollection(
+                    2 * radii,
+                    2 * radii,
+                    0.0,
+                    units="xy",
+                    offsets=centers[:, [i, j]],
+                    offset_transform=ax.transData,
+                    facecolors=SPHERE_COLOR,
+                    alpha=alpha,
+                    lw=0,
+                )  # fmt: skip
+            )
+        if len(lows):
+            rect = np.stack(
+                [lows[:, [i, j]], np.stack([highs[:, i], lows[:, j]], 1), highs[:, [i, j]],
+                 np.stack([lows[:, i], highs[:, j]], 1)], axis=1,
+            )  # fmt: skip
+            ax.add_collection(PolyCollection(rect, facecolors=BOX_COLOR, alpha=alpha, lw=0))
+    else:
+        for c, r in zip(centers, radii, strict=True):
+            ax.add_patch(Circle((c[i], c[j]), r, color=SPHERE_COLOR, alpha=alpha, lw=0))
+        for lo, hi in zip(lows, highs, strict=True):
+            ax.add_patch(
+                Rectangle(
+                    (lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], color=BOX_COLOR, alpha=alpha
+                )
+            )
     names = {0: "x north (m)", 1: "y east (m)", 2: "z depth (m)"}
     lo, hi = scenario.lower_array, scenario.upper_array
     ax.set_xlim(lo[i], hi[i])

@@ -137,3 +137,19 @@ def test_min_signed_distance_matches_dense_formula(seed, n_sph, n_box):
         d.append(np.linalg.norm(np.maximum(q, 0), axis=-1) + np.minimum(q.max(-1), 0))
     ref = min(float(x.min()) for x in d) if d else np.inf
     assert grid.min_signed_distance(P) == pytest.approx(ref, abs=1e-9)
+
+
+@pytest.mark.parametrize("scene", ["forest", "random"])
+def test_polish_selects_the_same_nearest_spheres_with_the_grid(scene):
+    from auvopt.planning import polish
+
+    sc = load_scenario("forest") if scene == "forest" else random_sphere_scene(4000, seed=7)
+    grid, none = AUVPathProblem(sc, broadphase="grid"), AUVPathProblem(sc, broadphase="none")
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        W = grid.decode(rng.uniform(grid.xl, grid.xu))
+        a = polish._sphere_slots(grid, W, 8, 0.5)
+        assert np.array_equal(a, polish._sphere_slots(none, W, 8, 0.5))
+    # the selection follows the path: another path, other spheres
+    W2 = grid.decode(rng.uniform(grid.xl, grid.xu))
+    assert not np.array_equal(polish._sphere_slots(grid, W2, 8, 0.5), a)

@@ -35,7 +35,7 @@ __all__ = [
     "build_grid",
 ]
 
-BROADPHASE_FROM = 32
+BROADPHASE_FROM = 64
 """``broadphase="auto"`` uses the grid from this many obstacles on; below it the brute force
 (nothing to gain on a handful of obstacles — and the shipped scenes keep their exact code path)."""
 
@@ -240,6 +240,18 @@ class ObstacleGrid:
         W = np.ascontiguousarray(W, dtype=np.float64)
         out = np.empty(W.shape[0])
         _clearance_paths(W, *self._arrays(), iterations, out)
+        return out
+
+    def nearest_spheres(self, W, k: int) -> np.ndarray:
+        """Indices ``(n_seg, k)`` of the ``k`` spheres nearest each segment of the path ``W``
+        ``(n_seg + 1, 3)``, by clearance ``|closest segment point - c| - r`` (negative inside),
+        nearest first, ties by index: ``argsort(clearance, kind="stable")[:, :k]`` over every
+        sphere, found among the grid's candidates (the polish's re-selected NLP constraints)."""
+        W = np.ascontiguousarray(W, dtype=np.float64)
+        k = min(int(k), len(self.sphere_r))
+        out = np.empty((W.shape[0] - 1, k), dtype=np.int64)
+        if k > 0:
+            _nearest_spheres(W, *self._arrays(), k, out)
         return out
 
     def min_signed_distance(self, points) -> float:
@@ -669,6 +681,56 @@ def _min_signed(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big):
         if best <= R or R > 2.0 * diag + far:
             return best
         R *= 4.0
+
+
+@numba.njit(cache=True)
+def _nearest_spheres(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, k, out):
+    K = sr.shape[0] + blo.shape[0]
+    ns = sr.shape[0]
+    stamp = np.full(K, -1, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    keys = np.empty(K)
+    h = max(cell[0], max(cell[1], cell[2]))
+    far = _far(W[None], 0, org, cell, dims) + 2.0 * _reach(org, cell, dims)
+    sid = 0
+    for s in range(W.shape[0] - 1):
+        ax, ay, az = W[s, 0], W[s, 1], W[s, 2]
+        dx, dy, dz = W[s + 1, 0] - ax, W[s + 1, 1] - ay, W[s + 1, 2] - az
+        dd = dx * dx + dy * dy + dz * dz
+        R = h
+        while True:
+            n = _collect(
+                ax, ay, az, dx, dy, dz, R * (1.0 + _PAD), sc, sr, blo, bhi, org, cell, dims,
+                cstart, citems, big, stamp, sid, buf,
+            )  # fmt: skip
+            sid += 1
+            m = 0
+            within = 0
+            for j in range(n):
+                o = buf[j]
+                if o >= ns:
+                    continue
+                mx, my, mz = sc[o, 0] - ax, sc[o, 1] - ay, sc[o, 2] - az
+                t = (mx * dx + my * dy + mz * dz) / (dd if dd > 0 else 1.0)
+                t = min(max(t, 0.0), 1.0)
+                ex, ey, ez = mx - t * dx, my - t * dy, mz - t * dz
+                c = math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o]
+                buf[m] = o
+                keys[m] = c
+                m += 1
+                if c <= R:
+                    within += 1
+            if within >= k or R > far:
+                break
+            R *= 2.0
+        # the k smallest (clearance, index) pairs, in order
+        idx = buf[:m].copy()
+        key = keys[:m].copy()
+        order = np.argsort(idx, kind="mergesort")
+        idx, key = idx[order], key[order]
+        order = np.argsort(key, kind="mergesort")
+        for j in range(k):
+            out[s, j] = idx[order[j]]
 
 
 def warm_up() -> None:

@@ -349,6 +349,11 @@ def _sphere_slots(problem: AUVPathProblem, W: np.ndarray, n_slots: int, slack: f
     centres, radii = problem._spheres
     if n_slots == 0:
         return np.zeros(0)
+    if problem.grid is not None:  # broad phase: only the candidates near the path (issue 18)
+        nearest = problem.grid.nearest_spheres(W, n_slots)
+        return np.concatenate(
+            [centres[nearest], ((radii[nearest] + slack) ** 2)[..., None]], axis=-1
+        ).reshape(-1)
     A, B = W[:-1], W[1:]
     D = (B - A)[:, None, :]
     M = centres - A[:, None, :]

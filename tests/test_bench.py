@@ -27,7 +27,7 @@ def test_bench_quick_report_structure(tmp_path):
                     "### space2"):  # fmt: skip
         assert heading in report, heading
     assert "quick mode" in report and "×" in report
-    for png in ("quality.png", "growth.png", "budget.png"):
+    for png in ("quality.png", "growth.png", "growth_large.png", "budget.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     res = json.loads((tmp_path / "results.json").read_text())
@@ -43,6 +43,10 @@ def test_bench_quick_report_structure(tmp_path):
     for key in ("obstacles", "waypoints", "swarm"):
         s = res["growth"][key]
         assert len(s["x"]) == len(s["eval_us_per_path"]) == len(s["run_s"]) >= 3
+    large = res["growth"]["large"]
+    assert [r["obstacles"] for r in large["rows"]] == [100, 1000, 10000]
+    assert all(r["max_difference"] == 0 for r in large["rows"])  # grid == brute force
+    assert "### Large scenes: broad phase against brute force" in report
     assert res["simulation"]["real_time_factor"] > 0
     curves = res["budget"]["curves"]
     assert set(curves) == {"improved-spso", "spso2011", "pso", "pymoo-pso", "de"}

@@ -1,5 +1,7 @@
 """How the cost grows: evaluation time and whole-run time against the number of obstacles
-(8 → 200), of waypoints (3 → 12) and the swarm size (20 → 200), with fitted log-log exponents.
+(8 → 200), of waypoints (3 → 12) and the swarm size (20 → 200), with fitted log-log exponents;
+and on large scenes, 100 → 100,000 obstacles, broad phase against brute force
+(:mod:`auvopt.benchmarks.large`).
 
 ``python -m auvopt.benchmarks.growth [--quick]`` prints the tables; :func:`growth_figure` plots
 them on log axes.
@@ -12,10 +14,11 @@ import time
 
 import numpy as np
 
+from auvopt.benchmarks import large
 from auvopt.benchmarks.evaluate import random_scenario, throughput
 from auvopt.planning.problem import AUVPathProblem
 
-__all__ = ["fit_exponent", "growth_figure", "run"]
+__all__ = ["fit_exponent", "growth_figure", "large_figure", "run"]
 
 
 def fit_exponent(x, y) -> float:
@@ -72,6 +75,7 @@ def run(quick: bool = False) -> dict:
     rt = [_run_time(sc, m, n_gen) for m in swarm]
     result["swarm"] = _series("swarm size (8 obstacles, 6 waypoints)", swarm, ev, rt)
     result["n_gen"] = n_gen
+    result["large"] = large.run(quick)
     return result
 
 
@@ -111,6 +115,33 @@ def growth_figure(result: dict):
     return fig
 
 
+def large_figure(result: dict):
+    """Large scenes: evaluation µs per path, grid against brute force, and the wall times of
+    planning, tracking and the plan figure, against the obstacle count (log-log)."""
+    from matplotlib.figure import Figure
+
+    res = result["large"]
+    rows, e = res["rows"], res["exponents"]
+    x = [r["obstacles"] for r in rows]
+    fig = Figure(figsize=(12, 4.8), layout="constrained")
+    ax_e, ax_t = fig.subplots(1, 2)
+    for key, label in (("eval_grid_us", "grid"), ("eval_brute_us", "brute force")):
+        ax_e.loglog(x, [r[key] for r in rows], "o-", label=f"{label} (slope {e[key]:.2f})")
+    ax_e.set_ylabel("evaluation time (µs per path, batch 40)")
+    ax_e.set_title("path evaluation: broad phase vs brute force")
+    for key, label in (("plan_s", "plan (hybrid)"), ("track_s", "simulate"),
+                       ("figure_s", "plan figure")):  # fmt: skip
+        ax_t.loglog(x, [r[key] for r in rows], "s-", label=f"{label} (slope {e[key]:.2f})")
+    ax_t.set_ylabel("wall time (s)")
+    ax_t.set_title(f"whole steps ({res['n_evals']} evaluations)")
+    for ax in (ax_e, ax_t):
+        ax.set_xlabel("number of obstacles (random spheres, 2 km x 2 km x 200 m)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Cost growth on large scenes (log-log; slope = fitted exponent)")
+    return fig
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -123,6 +154,8 @@ def main(argv=None) -> None:
         )
         for x, e, r in zip(s["x"], s["eval_us_per_path"], s["run_s"], strict=True):
             print(f"  {x:>4}: {e:8.2f} µs/path   run {r * 1e3:8.1f} ms")
+    print()
+    print("\n".join(large.report_lines(res["large"])))
 
 
 if __name__ == "__main__":

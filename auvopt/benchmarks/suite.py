@@ -25,7 +25,7 @@ import numpy as np
 import pymoo
 
 import auvopt
-from auvopt.benchmarks import budget, evaluate, growth, quality, simulation
+from auvopt.benchmarks import budget, evaluate, growth, large, quality, simulation
 from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["machine_info", "run_suite"]
@@ -98,6 +98,7 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
+        out.save_figure(out_dir / "growth_large.png", growth.large_figure(results["growth"]))
         out.save_figure(out_dir / "quality.png", _quality_figure(results["quality"]))
         out.save_figure(out_dir / "budget.png", budget.budget_figure(results["budget"]))
         out.write_text(out_dir / "report.md", report_markdown(results))
@@ -191,6 +192,14 @@ def report_markdown(r: dict) -> str:
         "",
         f"Whole runs: ImprovedSPSO, {g['n_gen']} generations. Evaluation: batch 40 (swarm "
         "series: batch = swarm size).",
+        "",
+        "### Large scenes: broad phase against brute force",
+        "",
+        "![growth on large scenes](growth_large.png)",
+        "",
+        "```",
+        *large.report_lines(g["large"]),
+        "```",
         "",
         "## 4. Feasibility against the budget",
         "",

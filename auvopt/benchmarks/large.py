@@ -1,0 +1,143 @@
+"""Cost growth on large scenes, 100 → 100,000 obstacles (issue 18): broad phase against brute force.
+
+On the random-sphere scenes of :mod:`auvopt.benchmarks.scenes` (2 km x 2 km x 200 m, 8
+waypoints), per obstacle count, measured in one run:
+
+- evaluation, µs per path at batch 40: the grid (``broadphase="grid"``) and the brute force
+  (``broadphase="none"``) side by side, and the largest difference of their terms (must be 0);
+- planning: the wall time of the default planner (``hybrid``) at a fixed budget;
+- tracking: the wall time of :func:`auvopt.sim.simulate` on that plan, and the flown-path
+  clearance alone, grid against the dense formula (the dense one only up to ``DENSE_MAX``);
+- figures: the wall time of the plan figure (:func:`~auvopt.experiments.plan_figures.paths_figure`
+  drawn to a PNG in memory).
+
+Fitted log-log exponents for each series.  ``python -m auvopt.benchmarks.large [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import math
+import time
+
+import numpy as np
+
+from auvopt.benchmarks.evaluate import throughput
+from auvopt.benchmarks.scenes import random_sphere_scene
+from auvopt.planning.problem import AUVPathProblem
+
+__all__ = ["DENSE_MAX", "run"]
+
+DENSE_MAX = 1000
+"""The dense (samples x obstacles) flown-path clearance is only measured up to this count: at
+10,000 obstacles its temporaries would already be several GB."""
+
+
+def _fit(x, y):
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(y) & (y > 0)
+    if ok.sum() < 2:
+        return math.nan
+    return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
+
+
+def _dense_clearance(points, scenario):
+    c, r = scenario.sphere_arrays(inflated=False)
+    return float((np.linalg.norm(points[:, None, :] - c[None], axis=-1) - r).min())
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    value = fn()
+    return time.perf_counter() - t0, value
+
+
+def run(quick: bool = False) -> dict:
+    """Measure every series; ``quick``: 100 → 10,000 obstacles and shorter budgets."""
+    from auvopt.experiments.plan_figures import paths_figure
+    from auvopt.experiments.runner import Budget, plan
+    from auvopt.sim import simulate
+    from auvopt.sim.simulate import obstacle_clearance
+
+    counts = (100, 1000, 10000) if quick else (100, 1000, 10000, 100000)
+    t_eval = 0.05 if quick else 0.2
+    n_evals = 2000 if quick else 10000
+    rows = []
+    for n in counts:
+        sc = random_sphere_scene(n)
+        grid, brute = AUVPathProblem(sc, broadphase="grid"), AUVPathProblem(sc, broadphase="none")
+        X = np.random.default_rng(0).uniform(grid.xl, grid.xu, (40, grid.n_var))
+        a, b = grid.terms(X), brute.terms(X)
+        diff = max(float(np.max(np.abs(a[k].astype(float) - b[k].astype(float)))) for k in a)
+        eval_grid = 1e6 / throughput(grid, 40, t_eval)
+        eval_brute = 1e6 / throughput(brute, 40, t_eval)
+        t_plan, result = _timed(lambda sc=sc: plan(sc, "hybrid", budget=Budget(n_evals=n_evals)))
+        t_track, report = _timed(lambda sc=sc, W=result.waypoints: simulate(W, sc))
+        P = report.states[:, :3]
+        t_clear, _ = _timed(lambda sc=sc, P=P: obstacle_clearance(P, sc))
+        t_dense = math.nan
+        if n <= DENSE_MAX:
+            t_dense = _timed(lambda sc=sc, P=P: _dense_clearance(P, sc))[0]
+
+        def figure(sc=sc, W=result.waypoints):
+            fig = paths_figure(sc, {"hybrid": W})
+            fig.savefig(io.BytesIO(), format="png", dpi=130)
+
+        t_fig, _ = _timed(figure)
+        rows.append(
+            {
+                "obstacles": n,
+                "eval_grid_us": eval_grid,
+                "eval_brute_us": eval_brute,
+                "max_difference": diff,
+                "plan_s": t_plan,
+                "feasible": bool(result.report.feasible),
+                "track_s": t_track,
+                "track_samples": len(P),
+                "clearance_grid_s": t_clear,
+                "clearance_dense_s": t_dense,
+                "figure_s": t_fig,
+            }
+        )
+    x = [r["obstacles"] for r in rows]
+    exponents = {
+        key: _fit(x, [r[key] for r in rows])
+        for key in ("eval_grid_us", "eval_brute_us", "plan_s", "track_s", "figure_s")
+    }
+    exponents["clearance_grid_s"] = _fit(x, [r["clearance_grid_s"] for r in rows])
+    return {"rows": rows, "exponents": exponents, "n_evals": n_evals}
+
+
+def report_lines(res: dict) -> list[str]:
+    """The table as text lines."""
+    lines = [
+        f"large scenes (random spheres, 2 km x 2 km x 200 m; plan: hybrid, {res['n_evals']} evals)",
+        "  obstacles  eval grid  eval brute  speed-up  max|diff|   plan s  track s  "
+        "clear grid s  clear dense s  figure s",
+    ]
+    for r in res["rows"]:
+        lines.append(
+            f"  {r['obstacles']:>9,}  {r['eval_grid_us']:7.2f}µs  {r['eval_brute_us']:8.2f}µs  "
+            f"{r['eval_brute_us'] / r['eval_grid_us']:7.1f}x  {r['max_difference']:9.1e}  "
+            f"{r['plan_s']:7.2f}  {r['track_s']:7.2f}  {r['clearance_grid_s']:12.3f}  "
+            f"{r['clearance_dense_s']:13.3f}  {r['figure_s']:8.2f}"
+        )
+    e = res["exponents"]
+    lines.append(
+        "  exponents: "
+        + ", ".join(f"{k} {v:.2f}" for k, v in e.items())
+        + "; paths/s at batch 40 (grid): "
+        + ", ".join(f"{r['obstacles']:,}: {1e6 / r['eval_grid_us']:,.0f}" for r in res["rows"])
+    )
+    return lines
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    print("\n".join(report_lines(run(ap.parse_args(argv).quick))))
+
+
+if __name__ == "__main__":
+    main()

@@ -153,3 +153,19 @@ def test_polish_selects_the_same_nearest_spheres_with_the_grid(scene):
     # the selection follows the path: another path, other spheres
     W2 = grid.decode(rng.uniform(grid.xl, grid.xu))
     assert not np.array_equal(polish._sphere_slots(grid, W2, 8, 0.5), a)
+
+
+@pytest.mark.parametrize("mode", ["grid", "none"])
+def test_problem_segment_batch_query(mode):
+    sc = random_sphere_scene(2000, seed=4)
+    p = AUVPathProblem(sc, broadphase=mode)
+    rng = np.random.default_rng(8)
+    A = rng.uniform(p.scenario.lower_array, p.scenario.upper_array, (500, 3))
+    B = A + rng.normal(0, 60, (500, 3))
+    c, r = p._spheres
+    ref = geometry.sphere_inside_length(A, B, c, r).sum(-1)
+    got = p.segment_inside_length(A, B)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10)
+    assert (got > 0).any() and (got == 0).any()  # both kinds of segment occur
+    with pytest.raises(ValueError, match="expected two"):
+        p.segment_inside_length(A, B[:, :2])

@@ -216,6 +216,21 @@ class AUVPathProblem(Problem):
             "weighted": w1 * F1 + w2 * F2,
         }
 
+    def segment_inside_length(self, A, B) -> np.ndarray:
+        """Length (m) of each segment ``A[i] -> B[i]`` inside the inflated obstacles, ``(N,)``.
+
+        ``A``, ``B``: ``(N, 3)``; the SPEC §4 inside length summed over obstacles (0 exactly when
+        the segment is collision-free), by the broad phase when this problem has one — the batch
+        query for motion validity checks (roadmaps)."""
+        A = np.ascontiguousarray(A, dtype=float)
+        B = np.ascontiguousarray(B, dtype=float)
+        if A.ndim != 2 or A.shape[1] != 3 or A.shape != B.shape:
+            raise ValueError(f"A {A.shape}, B {B.shape}: expected two (N, 3) arrays")
+        if self.grid is not None:
+            return self.grid.segment_inside_length(A, B)
+        W = np.stack([A, B, B], axis=1)  # a zero-length second segment adds exactly 0
+        return kernel.evaluate_paths(W, *self._spheres, *self._boxes, 1.0, 1.0)[:, 2]
+
     def clearances(self, X) -> np.ndarray:
         """Smallest distance (m) from each path to an inflated obstacle surface, ``(N,)``."""
         W = self.decode_population(X)

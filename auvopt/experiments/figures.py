@@ -8,6 +8,7 @@ y east, z depth, drawn increasing downward.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -87,7 +88,8 @@ def _note(fig, scenario) -> None:
     """The level-of-detail caption of a large scene (:func:`auvopt.experiments.scene.lod_note`)."""
     note = lod_note(scenario) if scenario is not None else ""
     if note:
-        fig.text(0.5, 0.002, note, ha="center", va="bottom", fontsize=8, style="italic")
+        text = "\n".join(textwrap.wrap(note, 120))
+        fig.text(0.5, 0.002, text, ha="center", va="bottom", fontsize=8, style="italic")
 
 
 def projections_figure(report, scenario=None) -> Figure:

@@ -169,3 +169,18 @@ def test_problem_segment_batch_query(mode):
     assert (got > 0).any() and (got == 0).any()  # both kinds of segment occur
     with pytest.raises(ValueError, match="expected two"):
         p.segment_inside_length(A, B[:, :2])
+
+
+def test_non_finite_paths_give_nan_not_a_hang():
+    sc, sr, lo, hi = _obstacles(11, 50, 50)
+    grid = build_grid(sc, sr, lo, hi)
+    W = _paths(12, 6, 4)
+    W[1, 2, 0] = np.nan
+    W[4, 0, 2] = np.inf
+    brute = kernel.evaluate_paths(W, sc, sr, lo, hi, 1.0, 1.0)[:, 2]
+    got = grid.path_inside_length(W)
+    assert np.isnan(got[[1, 4]]).all() and not np.isfinite(brute[[1, 4]]).any()
+    ok = [0, 2, 3, 5]
+    assert np.array_equal(got[ok], brute[ok])
+    assert np.isnan(grid.path_clearance(W)[[1, 4]]).all()
+    assert np.isnan(grid.min_signed_distance(W[1]))

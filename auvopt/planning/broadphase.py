@@ -222,13 +222,14 @@ class ObstacleGrid:
 
     def path_inside_length(self, W) -> np.ndarray:
         """Inside length (m) of each path ``W`` ``(N, n_pts, 3)`` summed over its segments."""
-        W = np.ascontiguousarray(W, dtype=np.float64)
+        W, bad = _finite_rows(W)
         out = np.empty(W.shape[0])
         if W.shape[0] >= PARALLEL_FROM:
             n_chunks = 4 * numba.get_num_threads()
             _inside_parallel(W, *self._arrays(), self.occupied, self.item, n_chunks, out)
         else:
             _inside_chunk(W, *self._arrays(), self.occupied, self.item, 0, W.shape[0], out)
+        out[bad] = np.nan
         return out
 
     def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
@@ -237,9 +238,10 @@ class ObstacleGrid:
         0 when a path touches or enters one, ``inf`` without obstacles; the formulas of
         :func:`auvopt.planning.geometry.path_clearance` (golden section for boxes).
         """
-        W = np.ascontiguousarray(W, dtype=np.float64)
+        W, bad = _finite_rows(W)
         out = np.empty(W.shape[0])
         _clearance_paths(W, *self._arrays(), iterations, out)
+        out[bad] = np.nan
         return out
 
     def nearest_spheres(self, W, k: int) -> np.ndarray:
@@ -248,6 +250,8 @@ class ObstacleGrid:
         nearest first, ties by index: ``argsort(clearance, kind="stable")[:, :k]`` over every
         sphere, found among the grid's candidates (the polish's re-selected NLP constraints)."""
         W = np.ascontiguousarray(W, dtype=np.float64)
+        if not np.isfinite(W).all():
+            raise ValueError("nearest_spheres: the path has non-finite coordinates")
         k = min(int(k), len(self.sphere_r))
         out = np.empty((W.shape[0] - 1, k), dtype=np.int64)
         if k > 0:
@@ -260,7 +264,20 @@ class ObstacleGrid:
         P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
         if self.n_obstacles == 0 or len(P) == 0:
             return math.inf
+        if not np.isfinite(P).all():
+            return math.nan
         return float(_min_signed(P, *self._arrays()))
+
+
+def _finite_rows(W):
+    """``W`` as C-contiguous float64 with its non-finite paths zeroed (their result is set to
+    NaN afterwards — the brute force gives NaN or inf — as the walks need finite coordinates)."""
+    W = np.ascontiguousarray(W, dtype=np.float64)
+    bad = ~np.isfinite(W).reshape(W.shape[0], -1).all(axis=1)
+    if bad.any():
+        W = W.copy()
+        W[bad] = 0.0
+    return W, bad
 
 
 PARALLEL_FROM = 2048

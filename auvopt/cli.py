@@ -109,6 +109,15 @@ def _budget_evals(budget, pop: int) -> int:
     return budget.n_evals if budget.n_evals is not None else budget.n_gen * pop
 
 
+def _add_no_figures(p) -> None:
+    p.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_false",
+        help="write the JSON only, no PNG figures (batch work)",
+    )
+
+
 # --- plan --------------------------------------------------------------------------------------
 def cmd_plan(args) -> int:
     from auvopt.experiments.output import AtomicOutput
@@ -135,13 +144,16 @@ def cmd_plan(args) -> int:
     json_path = Path(args.json) if args.json else out_dir / "plan.json"
     with AtomicOutput() as out:
         out.write_json(json_path, result.to_dict())
-        label = f"{args.algorithm} (F = {result.fitness:.4f})"
-        fig = paths_figure(scenario, {label: result.waypoints}, feasible={label: result.feasible})
-        out.save_figure(out_dir / "plan_path.png", fig)
-        fig = convergence_figure(
-            scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
-        )
-        out.save_figure(out_dir / "plan_convergence.png", fig)
+        if args.figures:
+            label = f"{args.algorithm} (F = {result.fitness:.4f})"
+            fig = paths_figure(
+                scenario, {label: result.waypoints}, feasible={label: result.feasible}
+            )
+            out.save_figure(out_dir / "plan_path.png", fig)
+            fig = convergence_figure(
+                scenario.name, {args.algorithm: [(result.history_evals, result.history)]}
+            )
+            out.save_figure(out_dir / "plan_convergence.png", fig)
     rep = result.report
     print(
         f"{scenario.name}: {args.algorithm}, seed {args.seed}, "
@@ -212,7 +224,7 @@ def cmd_track(args) -> int:
             full = write_full_npz(out, json_path.with_suffix(".npz"), report)
         data_out = track_json(report, args.every, None if full is None else full.name)
         out.write_json(json_path, {"plan": str(args.plan), **data_out})
-        for name, fig in tracking_figures(report, scenario).items():
+        for name, fig in (tracking_figures(report, scenario) if args.figures else {}).items():
             out.save_figure(out_dir / f"track_{name}.png", fig)
     ttg = "not reached" if report.time_to_goal is None else f"{report.time_to_goal:.1f} s"
     print(f"{scenario.name}: tracked {data.get('algorithm', '?')} plan — {report.status}")
@@ -484,6 +496,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")
+    _add_no_figures(p)
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("track", help="verify a planned path by closed-loop tracking")
@@ -501,6 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also write every series at full resolution to the JSON's .npz sidecar",
     )
+    _add_no_figures(p)
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")

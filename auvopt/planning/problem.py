@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.problem import Problem
 
+from auvopt.planning import broadphase as broadphase_mod
 from auvopt.planning import geometry, hazards, kernel
 from auvopt.planning.encoding import ENCODINGS, AbsoluteEncoding, CorridorEncoding
 from auvopt.planning.scenario import Scenario, load_scenario
@@ -33,6 +34,7 @@ __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
 
 FORMS = ("penalty", "constrained", "multi")
 BACKENDS = ("numba", "numpy")
+BROADPHASES = ("auto", "grid", "none")
 
 
 @dataclass(frozen=True)
@@ -110,6 +112,11 @@ class AUVPathProblem(Problem):
     n_waypoints
         Number n of free waypoints, overriding the scenario's ``mission.waypoints`` (SPEC §3);
         :attr:`scenario` is then the scenario with that count.
+    broadphase
+        Numba backend: ``"grid"`` (uniform grid over the inflated obstacles, built once:
+        :mod:`auvopt.planning.broadphase`), ``"none"`` (brute force over every obstacle) or
+        ``"auto"`` (default: the grid from ``broadphase.BROADPHASE_FROM`` obstacles on).  The
+        answers are the same; only the speed differs.
     """
 
     def __init__(
@@ -123,6 +130,7 @@ class AUVPathProblem(Problem):
         reference=None,
         corridor_width: float | None = None,
         n_waypoints: int | None = None,
+        broadphase: str = "auto",
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
@@ -134,6 +142,10 @@ class AUVPathProblem(Problem):
             raise ValueError(f"form = {form!r}: unknown problem form (known: {', '.join(FORMS)})")
         if backend not in BACKENDS:
             raise ValueError(f"backend = {backend!r}: unknown (known: {', '.join(BACKENDS)})")
+        if broadphase not in BROADPHASES:
+            raise ValueError(
+                f"broadphase = {broadphase!r}: unknown (known: {', '.join(BROADPHASES)})"
+            )
         w = tuple(weights)
         if len(w) != 3 or not all(
             isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w
@@ -157,6 +169,11 @@ class AUVPathProblem(Problem):
         self._spheres = scenario.sphere_arrays(inflated=True)
         self._boxes = scenario.box_arrays(inflated=True)
         self._hazards = hazards.scenario_hazards(scenario)
+        use_grid = broadphase == "grid" or (
+            broadphase == "auto" and scenario.n_obstacles >= broadphase_mod.BROADPHASE_FROM
+        )
+        self.broadphase = "grid" if use_grid else "none"
+        self.grid = broadphase_mod.build_grid(*self._spheres, *self._boxes) if use_grid else None
         n = scenario.n_waypoints
         if encoding == "absolute":
             self.encoding = AbsoluteEncoding(scenario, n)
@@ -214,7 +231,13 @@ class AUVPathProblem(Problem):
         W = self.decode_population(X)
         (sc, sr), (blo, bhi) = self._spheres, self._boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
-        if self.backend == "numba":
+        if self.backend == "numba" and self.grid is not None:
+            none3, none1 = np.empty((0, 3)), np.empty(0)
+            length, F2, _, v_psi, v_theta = kernel.evaluate_paths(
+                W, none3, none1, none3, none3, psi_max, theta_max
+            ).T
+            inside = self.grid.path_inside_length(W)
+        elif self.backend == "numba":
             length, F2, inside, v_psi, v_theta = kernel.evaluate_paths(
                 W, sc, sr, blo, bhi, psi_max, theta_max
             ).T
@@ -250,9 +273,26 @@ class AUVPathProblem(Problem):
             "weighted": w1 * F1 + w2 * F2,
         }
 
+    def segment_inside_length(self, A, B) -> np.ndarray:
+        """Length (m) of each segment ``A[i] -> B[i]`` inside the inflated obstacles, ``(N,)``.
+
+        ``A``, ``B``: ``(N, 3)``; the SPEC §4 inside length summed over obstacles (0 exactly when
+        the segment is collision-free), by the broad phase when this problem has one — the batch
+        query for motion validity checks (roadmaps)."""
+        A = np.ascontiguousarray(A, dtype=float)
+        B = np.ascontiguousarray(B, dtype=float)
+        if A.ndim != 2 or A.shape[1] != 3 or A.shape != B.shape:
+            raise ValueError(f"A {A.shape}, B {B.shape}: expected two (N, 3) arrays")
+        if self.grid is not None:
+            return self.grid.segment_inside_length(A, B)
+        W = np.stack([A, B, B], axis=1)  # a zero-length second segment adds exactly 0
+        return kernel.evaluate_paths(W, *self._spheres, *self._boxes, 1.0, 1.0)[:, 2]
+
     def clearances(self, X) -> np.ndarray:
         """Smallest distance (m) from each path to an inflated obstacle surface, ``(N,)``."""
         W = self.decode_population(X)
+        if self.grid is not None:
+            return self.grid.path_clearance(W)
         return geometry.path_clearance(W, *self._spheres, *self._boxes)
 
     def _evaluate(self, x, out, *args, **kwargs):

@@ -118,13 +118,15 @@ class RoadmapSettings:
 
 # --- exact validity ----------------------------------------------------------------------------
 def _inside_length(problem, A: np.ndarray, B: np.ndarray, extra=None) -> np.ndarray:
-    """Length (m) of each segment ``A[i] -> B[i]`` inside the inflated obstacles (and ``extra``
-    spheres ``(centres, radii)``), by the compiled SPEC §4 kernel, ``(N,)``."""
-    W = np.stack([A, 0.5 * (A + B), B], axis=1)  # two halves: the kernel's path form
-    (sc, sr), (blo, bhi) = problem._spheres, problem._boxes
+    """Length (m) of each segment ``A[i] -> B[i]`` inside the inflated obstacles (by the
+    problem's broad phase when it has one) and inside ``extra`` spheres ``(centres, radii)``
+    (the few blocking spheres, brute force), ``(N,)``."""
+    inside = problem.segment_inside_length(A, B)
     if extra is not None and len(extra[1]):
-        sc, sr = np.concatenate([sc, extra[0]]), np.concatenate([sr, extra[1]])
-    return kernel.evaluate_paths(W, sc, sr, blo, bhi, math.pi, math.pi)[:, 2]
+        W = np.stack([A, B, B], axis=1)  # a zero-length second segment adds exactly 0
+        no_box = np.empty((0, 3))
+        inside = inside + kernel.evaluate_paths(W, *extra, no_box, no_box, 1.0, 1.0)[:, 2]
+    return inside
 
 
 def segments_free(problem, A, B, extra=None) -> np.ndarray:

@@ -617,6 +617,14 @@ def test_parameters_and_public_names():
         "w": W_SPSO,
         "c": C_SPSO,
         "hypersphere": "clerc",
+        "constraints": {
+            "mode": "deb",
+            "theta": 0.2,
+            "tau_c": 0.5,
+            "cp": 3.0,
+            "fly_back": False,
+            "fly_back_velocity": -0.5,
+        },
     }
 
 

@@ -18,12 +18,11 @@ from pymoo.core.population import Population
 
 from auvopt.algorithms.common import (
     SwarmOutput,
-    best_index,
     check_pymoo_kwargs,
-    deb_better,
     from_unit,
     progress,
 )
+from auvopt.algorithms.constraints import Comparison, DebArchive, fly_back
 
 __all__ = ["BatchEvaluator", "SwarmAlgorithm", "check_choice", "check_int", "check_real"]
 
@@ -98,8 +97,9 @@ class BatchEvaluator(Evaluator):
 class SwarmAlgorithm(Algorithm):
     """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (SPEC §5).
 
-    Subclasses set ``self.params`` (a frozen, validated dataclass with at least ``pop_size``) before
-    calling this constructor and implement :meth:`_initial_velocity`, :meth:`_coefficients` and
+    Subclasses set ``self.params`` (a frozen, validated dataclass with at least ``pop_size`` and
+    ``constraints``, a :class:`~auvopt.algorithms.constraints.ConstraintHandling`) before calling
+    this constructor and implement :meth:`_initial_velocity`, :meth:`_coefficients` and
     :meth:`_move`; :meth:`_after_evaluation` is an optional hook.
     """
 
@@ -144,6 +144,8 @@ class SwarmAlgorithm(Algorithm):
         self._X = self._V = self._P = self._PF = self._PCV = None
         self._pending = None
         self._best = 0
+        self._cmp = Comparison(self.params.constraints)
+        self._archive = DebArchive()
 
     def _initialize_infill(self):
         M, D = self.pop_size, self.problem.n_var
@@ -159,12 +161,17 @@ class SwarmAlgorithm(Algorithm):
         self._pending = None
         self._P, self._PF, self._PCV = self._X.copy(), F, CV
         self.pop = infills.copy()
-        self._best = best_index(F, CV)
+        self._cmp.start(CV)
+        self._x_feasible = CV <= self._cmp.tol
+        self._archive.offer(infills, F, CV)
+        self._best = self._cmp.best(F, CV)
         self._after_initialization()
 
     def _infill(self):
         tau = progress(self, self.pop_size)
         self.w, self.c1, self.c2 = self._coefficients(tau)
+        self._cmp.update(tau)
+        self._best = self._cmp.best(self._PF, self._PCV)
         X, V = self._move(self.w, self.c1, self.c2)
         self._pending = (X, V)
         return self._new_infills(X)
@@ -173,9 +180,11 @@ class SwarmAlgorithm(Algorithm):
         if infills is None:
             raise ValueError(f"{type(self).__name__}.tell() needs the evaluated infills")
         F, CV = self._fitness(infills)
+        X_prev = self._X
         self._X, self._V = self._pending
         self._pending = None
-        improved = deb_better(F, CV, self._PF, self._PCV)
+        self._archive.offer(infills, F, CV)
+        improved = self._cmp.better(F, CV, self._PF, self._PCV)
         old_best = self._best
         old_F, old_CV = self._PF[old_best], self._PCV[old_best]
         if np.any(improved):
@@ -183,12 +192,22 @@ class SwarmAlgorithm(Algorithm):
             self._P[idx] = self._X[idx]
             self._PF[idx], self._PCV[idx] = F[idx], CV[idx]
             self.pop[idx] = infills[idx]
-            self._best = best_index(self._PF, self._PCV)
-        best_improved = bool(deb_better(self._PF[self._best], self._PCV[self._best], old_F, old_CV))
+            self._best = self._cmp.best(self._PF, self._PCV)
+        best_improved = bool(
+            self._cmp.better(self._PF[self._best], self._PCV[self._best], old_F, old_CV)
+        )
+        h = self._cmp.handling
+        if h.fly_back:
+            back = (CV > self._cmp.tol) & self._x_feasible
+            self._X, self._V = fly_back(self._X, self._V, X_prev, back, h.fly_back_velocity)
+            self._x_feasible = back | (CV <= self._cmp.tol)
         self._after_evaluation(F, CV, improved, best_improved)
 
     def _set_optimum(self):
-        self.opt = self.pop[[self._best]]
+        if self._cmp.handling.mode == "deb":
+            self.opt = self.pop[[self._best]]
+        else:
+            self.opt = Population.create(self._archive.individual)
 
     # -- helpers and hooks ---------------------------------------------------------------------
 

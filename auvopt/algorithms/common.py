@@ -28,6 +28,7 @@ __all__ = [
     "SwarmOutput",
     "best_index",
     "best_informants",
+    "best_informants_by_rank",
     "centre_of_gravity",
     "check_pymoo_kwargs",
     "cognitive_factor",
@@ -153,7 +154,11 @@ def random_topology(n_particles, K, random_state):
 
 def best_informants(links, F, CV, tol=FEASIBILITY_TOL):
     """For each particle j, the index of the best previous best among its informants (j too)."""
-    rank = deb_rank(F, CV, tol)
+    return best_informants_by_rank(links, deb_rank(F, CV, tol))
+
+
+def best_informants_by_rank(links, rank):
+    """For each particle j, the informant of j (j too) of the lowest ``rank`` (0 = best)."""
     masked = np.where(links, rank[:, None], len(rank))
     return np.argmin(masked, axis=0)
 

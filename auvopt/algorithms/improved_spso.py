@@ -25,15 +25,15 @@ import numpy as np
 from auvopt.algorithms.base import check_choice, check_int, check_real
 from auvopt.algorithms.common import (
     cognitive_factor,
-    deb_better,
     nonlinear_inertia,
     social_factor,
     threshold_mutation,
     update_counters,
 )
+from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
 from auvopt.algorithms.spso2011 import HYPERSPHERE_CHOICES, SPSOCore
 
-__all__ = ["MUTATION_TRIGGERS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
+__all__ = ["MUTATION_TRIGGERS", "PRESETS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
 
 MUTATION_TRIGGERS = ("global", "stagnation")
 
@@ -80,6 +80,19 @@ would need reliably.
 """
 
 
+PRESETS = {
+    "auv": {},
+    "general": SPEC_DEFAULTS | {"K": 10, "mutation": False, "constraints": "epsilon"},
+}
+"""Named parameter sets of :meth:`ImprovedSPSO.preset` (keywords that differ from the defaults).
+
+``"auv"``: the class defaults, re-tuned for the AUV scenes (issue 3, :data:`SPEC_DEFAULTS`), with
+Deb's rules of SPEC §5 (``constraints="deb"``); a bare ``ImprovedSPSO()`` is this preset.
+``"general"``: for pymoo's constrained problems (issue 15, ``docs/guide/constraints.md``), chosen
+by measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8).
+"""
+
+
 @dataclass(frozen=True)
 class ImprovedSPSOParams:
     """Validated parameters of :class:`ImprovedSPSO` (defaults re-tuned, see :data:`SPEC_DEFAULTS`).
@@ -108,11 +121,13 @@ class ImprovedSPSOParams:
     w: float | None = None
     c1: float | None = None
     c2: float | None = None
+    constraints: ConstraintHandling = ConstraintHandling()
 
     def __post_init__(self):
         def put(name, value):
             object.__setattr__(self, name, value)
 
+        put("constraints", constraint_handling(self.constraints))
         put("pop_size", check_int("pop_size", self.pop_size, 1))
         put("K", check_int("K", self.K, 0))
         for name in ("w0", "w_max", "w_min"):
@@ -147,6 +162,13 @@ class ImprovedSPSOParams:
 class ImprovedSPSO(SPSOCore):
     """The paper's improved SPSO2011 as a pymoo algorithm (SPEC §5).
 
+    Three parameter sets: a bare ``ImprovedSPSO()`` is ``ImprovedSPSO.preset("auv")`` — the
+    defaults re-tuned for AUV path planning (issue 3), what this library is for and what its
+    planners and command line use — with Deb's rules (SPEC §5) as the constraint handling.
+    ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
+    comparison; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (SPEC §5).
+    ``parameters`` records every value, so each run's provenance says which one it used.
+
     Parameters
     ----------
     pop_size : swarm size M (default 40).
@@ -166,6 +188,9 @@ class ImprovedSPSO(SPSOCore):
     sigma : mutation amplitude as a fraction of each variable's range (default 0.2).
     mutation_trigger : ``"global"`` (default, the paper) or ``"stagnation"``.
     hypersphere : ``"clerc"`` (default) or ``"uniform"``, as in :class:`SPSO2011`.
+    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` (the ε-constrained
+        method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
+        :mod:`auvopt.algorithms.constraints`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
@@ -196,6 +221,7 @@ class ImprovedSPSO(SPSOCore):
         w=None,
         c1=None,
         c2=None,
+        constraints="deb",
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -219,6 +245,7 @@ class ImprovedSPSO(SPSOCore):
             w,
             c1,
             c2,
+            constraints,
         )
         super().__init__(**kwargs)
 
@@ -226,6 +253,16 @@ class ImprovedSPSO(SPSOCore):
     def spec_defaults(cls, **kwargs):
         """An ImprovedSPSO with the SPEC §5 defaults (before the issue-3 re-tuning)."""
         return cls(**(SPEC_DEFAULTS | kwargs))
+
+    @classmethod
+    def preset(cls, name, **kwargs):
+        """An ImprovedSPSO with the named parameter set of :data:`PRESETS` (``"auv"``, the default
+        one, or ``"general"``); ``kwargs`` override single values."""
+        if name not in PRESETS:
+            raise ValueError(
+                f"ImprovedSPSO preset must be one of {', '.join(map(repr, PRESETS))}, got {name!r}"
+            )
+        return cls(**(PRESETS[name] | kwargs))
 
     def _coefficients(self, tau):
         p = self.params
@@ -246,7 +283,7 @@ class ImprovedSPSO(SPSOCore):
             self.n_mutations = 0
             return
         if p.mutation_trigger == "global":
-            worse = deb_better(self._PF[self._best], self._PCV[self._best], F, CV)
+            worse = self._cmp.better(self._PF[self._best], self._PCV[self._best], F, CV)
         else:
             worse = ~improved
         self.counters = update_counters(self.counters, worse)

@@ -15,6 +15,7 @@ import numpy as np
 
 from auvopt.algorithms.base import SwarmAlgorithm, check_int, check_real
 from auvopt.algorithms.common import confine, linear_inertia, pso_velocity
+from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
 
 __all__ = ["PSO", "PSOParams"]
 
@@ -29,8 +30,10 @@ class PSOParams:
     c1: float = 2.0
     c2: float = 2.0
     max_velocity_rate: float = 0.2
+    constraints: ConstraintHandling = ConstraintHandling()
 
     def __post_init__(self):
+        object.__setattr__(self, "constraints", constraint_handling(self.constraints))
         object.__setattr__(self, "pop_size", check_int("pop_size", self.pop_size, 1))
         for name in ("w_start", "w_end"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
@@ -53,6 +56,9 @@ class PSO(SwarmAlgorithm):
         for a constant weight.
     c1, c2 : cognitive and social acceleration coefficients (default 2.0 each).
     max_velocity_rate : velocity clamp as a fraction of each variable's range (default 0.2).
+    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` or a
+        :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
+        :mod:`auvopt.algorithms.constraints`.
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """
@@ -65,9 +71,10 @@ class PSO(SwarmAlgorithm):
         c1=2.0,
         c2=2.0,
         max_velocity_rate=0.2,
+        constraints="deb",
         **kwargs,
     ):
-        self.params = PSOParams(pop_size, w_start, w_end, c1, c2, max_velocity_rate)
+        self.params = PSOParams(pop_size, w_start, w_end, c1, c2, max_velocity_rate, constraints)
         super().__init__(**kwargs)
 
     def _initial_velocity(self, X):

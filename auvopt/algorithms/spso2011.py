@@ -16,13 +16,14 @@ import numpy as np
 
 from auvopt.algorithms.base import SwarmAlgorithm, check_choice, check_int, check_real
 from auvopt.algorithms.common import (
-    best_informants,
+    best_informants_by_rank,
     centre_of_gravity,
     confine,
     hypersphere_sample,
     random_topology,
     velocity_from_sample,
 )
+from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
 
 __all__ = ["C_SPSO", "HYPERSPHERE_CHOICES", "SPSO2011", "SPSO2011Params", "SPSOCore", "W_SPSO"]
 
@@ -42,8 +43,10 @@ class SPSO2011Params:
     w: float = W_SPSO
     c: float = C_SPSO
     hypersphere: str = "clerc"
+    constraints: ConstraintHandling = ConstraintHandling()
 
     def __post_init__(self):
+        object.__setattr__(self, "constraints", constraint_handling(self.constraints))
         object.__setattr__(self, "pop_size", check_int("pop_size", self.pop_size, 1))
         object.__setattr__(self, "K", check_int("K", self.K, 0))
         object.__setattr__(self, "w", check_real("w", self.w))
@@ -64,7 +67,7 @@ class SPSOCore(SwarmAlgorithm):
         self._links = random_topology(self.pop_size, self.params.K, self.random_state)
 
     def _move(self, w, c1, c2):
-        L_idx = best_informants(self._links, self._PF, self._PCV)
+        L_idx = best_informants_by_rank(self._links, self._cmp.rank(self._PF, self._PCV))
         is_self = L_idx == np.arange(self.pop_size)
         G = centre_of_gravity(self._X, self._P, self._P[L_idx], is_self, c1, c2)
         X_sample = hypersphere_sample(G, self._X, self.random_state, self.params.hypersphere)
@@ -87,12 +90,17 @@ class SPSO2011(SPSOCore):
     c : acceleration coefficient (default 0.5 + ln 2 ~ 1.193).
     hypersphere : ``"clerc"`` (radius ``R U``, Clerc's default) or ``"uniform"`` (``R U^(1/D)``,
         uniform in the ball).
+    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` (the ε-constrained
+        method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
+        :mod:`auvopt.algorithms.constraints`.
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """
 
-    def __init__(self, pop_size=40, K=3, w=W_SPSO, c=C_SPSO, hypersphere="clerc", **kwargs):
-        self.params = SPSO2011Params(pop_size, K, w, c, hypersphere)
+    def __init__(
+        self, pop_size=40, K=3, w=W_SPSO, c=C_SPSO, hypersphere="clerc", constraints="deb", **kwargs
+    ):
+        self.params = SPSO2011Params(pop_size, K, w, c, hypersphere, constraints)
         super().__init__(**kwargs)
 
     def _coefficients(self, tau):

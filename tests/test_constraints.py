@@ -1,0 +1,256 @@
+"""Constraint handling of the swarms (auvopt.algorithms.constraints; issue 15) and the presets."""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pymoo.core.problem import Problem
+from pymoo.optimize import minimize
+from pymoo.problems import get_problem
+
+from auvopt.algorithms import PSO, SPSO2011, ImprovedSPSO
+from auvopt.algorithms.common import FEASIBILITY_TOL, deb_better
+from auvopt.algorithms.constraints import (
+    ConstraintHandling,
+    epsilon_better,
+    epsilon_level,
+    epsilon_rank,
+    fly_back,
+    initial_epsilon,
+)
+from auvopt.algorithms.improved_spso import PRESETS, SPEC_DEFAULTS
+from auvopt.planning.problem import AUVPathProblem
+from auvopt.planning.scenario import load_scenario
+
+ALGORITHMS = {"PSO": PSO, "SPSO2011": SPSO2011, "ImprovedSPSO": ImprovedSPSO}
+REFERENCE = Path(__file__).parent / "data" / "swarms_deb_reference.json"
+MODES = [
+    "deb",
+    "epsilon",
+    ConstraintHandling("epsilon", tau_c=0.2, fly_back=True),
+]
+
+
+def _problem(name):
+    return AUVPathProblem(load_scenario(name)) if name.startswith("space") else get_problem(name)
+
+
+class Recording(Problem):
+    """A pymoo problem that records every point it evaluates (F and pymoo's CV)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        super().__init__(
+            n_var=inner.n_var,
+            n_obj=1,
+            n_ieq_constr=inner.n_ieq_constr,
+            xl=inner.xl,
+            xu=inner.xu,
+        )
+        self.F, self.CV = [], []
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        F, G = self.inner.evaluate(x, return_values_of=["F", "G"])
+        out["F"], out["G"] = F, G
+        self.F.append(F[:, 0])
+        self.CV.append(np.maximum(G, 0.0).sum(axis=1))
+
+
+# ---------------------------------------------------------------------------------------------
+# The old behaviour, bit for bit
+# ---------------------------------------------------------------------------------------------
+
+
+def _reference_cases():
+    data = json.loads(REFERENCE.read_text(encoding="utf-8"))
+    return [
+        pytest.param(c, id=f"{c['problem']}-{c['algorithm']}-{c['seed']}") for c in data["cases"]
+    ]
+
+
+@pytest.mark.parametrize("case", _reference_cases())
+def test_deb_mode_reproduces_the_code_before_issue_15(case):
+    # recorded by tests/data/record_swarms_deb_reference.py at the commit named in the file
+    cls = ALGORITHMS[case["algorithm"]]
+    res = minimize(
+        _problem(case["problem"]),
+        cls(constraints="deb"),
+        ("n_evals", case["n_evals"]),
+        seed=case["seed"],
+    )
+    assert (None if res.X is None else res.X.tolist()) == case["X"]
+    assert (None if res.F is None else res.F.tolist()) == case["F"]
+
+
+def test_deb_is_the_default_of_every_swarm():
+    for cls in ALGORITHMS.values():
+        assert cls().parameters["constraints"]["mode"] == "deb"
+
+
+# ---------------------------------------------------------------------------------------------
+# Every mode: reproducible, never infeasible after a feasible evaluation
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("name", "mode"), itertools.product(ALGORITHMS, MODES))
+def test_each_mode_reproducible_from_a_seed(name, mode):
+    cls = ALGORITHMS[name]
+    a, b, c = (
+        minimize(get_problem("g7"), cls(constraints=mode), ("n_evals", 1200), seed=s)
+        for s in (5, 5, 6)
+    )
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.F, b.F)
+    assert not np.array_equal(a.X, c.X)
+
+
+@pytest.mark.parametrize(
+    ("name", "mode", "problem"), itertools.product(ALGORITHMS, MODES, ["g6", "g10"])
+)
+def test_never_infeasible_once_a_feasible_point_was_evaluated(name, mode, problem):
+    cls = ALGORITHMS[name]
+    handling = ConstraintHandling(mode) if isinstance(mode, str) else mode
+    tol = FEASIBILITY_TOL if handling.mode == "deb" else 0.0
+    for seed in (1, 2, 3):
+        rec = Recording(get_problem(problem))
+        res = minimize(rec, cls(constraints=mode), ("n_evals", 2000), seed=seed)
+        F, CV = np.concatenate(rec.F), np.concatenate(rec.CV)
+        feasible = CV <= tol
+        if not feasible.any():
+            continue
+        opt = res.algorithm.opt[0]
+        # the returned point is feasible (by the mode's tolerance) and the best feasible one seen
+        assert opt.CV[0] <= tol
+        if handling.mode == "epsilon":
+            assert opt.F[0] == F[feasible].min()
+            assert res.F is not None and res.F[0] == F[feasible].min()
+
+
+def test_epsilon_mode_returns_a_pymoo_feasible_point_where_the_old_tolerance_did_not():
+    # g4, SPSO2011, seed 1: Deb's rules with the 1e-9 tolerance keep a point of CV ~ 8e-10 that
+    # pymoo does not call feasible (res.X is None) although the swarm evaluated feasible points
+    rec = Recording(get_problem("g4"))
+    old = minimize(rec, SPSO2011(constraints="deb"), ("n_evals", 20_000), seed=1)
+    assert (np.concatenate(rec.CV) == 0.0).any()
+    assert old.X is None and 0.0 < old.algorithm.opt[0].CV[0] <= FEASIBILITY_TOL
+    new = minimize(get_problem("g4"), SPSO2011(constraints="epsilon"), ("n_evals", 20_000), seed=1)
+    assert new.CV[0] == 0.0 and new.F[0] < -30_600
+
+
+def test_without_constraints_epsilon_is_deb_bit_for_bit():
+    # the AUV benchmark's penalty form has no constraints: the mode changes nothing there
+    problem = AUVPathProblem(load_scenario("space1"))
+    assert problem.n_ieq_constr == 0
+    for cls in ALGORITHMS.values():
+        a = minimize(problem, cls(constraints="deb"), ("n_evals", 1000), seed=4)
+        b = minimize(problem, cls(constraints="epsilon"), ("n_evals", 1000), seed=4)
+        assert np.array_equal(a.X, b.X) and np.array_equal(a.F, b.F)
+
+
+# ---------------------------------------------------------------------------------------------
+# Pure functions
+# ---------------------------------------------------------------------------------------------
+
+
+def test_epsilon_level_hand_cases():
+    assert epsilon_level(0.0, 8.0, 0.5, 3.0) == 8.0
+    assert epsilon_level(0.25, 8.0, 0.5, 3.0) == pytest.approx(1.0)  # 8 * 0.5^3
+    assert epsilon_level(0.5, 8.0, 0.5, 3.0) == 0.0
+    assert epsilon_level(0.9, 8.0, 0.5, 3.0) == 0.0
+
+
+def test_initial_epsilon_is_the_theta_quantile():
+    CV = np.array([5.0, 0.0, 3.0, np.inf, 1.0, 2.0, 4.0, 0.0, 6.0, 7.0])
+    # sorted (inf as the largest finite, 7): 0 0 1 2 3 4 5 6 7 7; index floor(0.2 * 10) = 2
+    assert initial_epsilon(CV, 0.2) == 1.0
+    assert initial_epsilon(CV, 1.0) == 7.0
+    assert initial_epsilon(np.zeros(4), 0.2, tol=1e-9) == 1e-9
+
+
+def _eps_better_scalar(fa, ca, fb, cb, eps):
+    if (ca <= eps and cb <= eps) or ca == cb:
+        return fa < fb
+    return ca < cb
+
+
+values = st.sampled_from([0.0, 0.5, 1.0, 2.0, 3.0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.tuples(values, values), min_size=2, max_size=12),
+    st.sampled_from([0.0, 0.7, 2.5]),
+)
+def test_epsilon_comparison_and_rank_against_the_definition(points, eps):
+    F = np.array([p[0] for p in points])
+    CV = np.array([p[1] for p in points])
+    n = len(F)
+    got = epsilon_better(F[:, None], CV[:, None], F[None, :], CV[None, :], eps, tol=0.0)
+    want = np.array(
+        [[_eps_better_scalar(F[i], CV[i], F[j], CV[j], eps) for j in range(n)] for i in range(n)]
+    )
+    assert np.array_equal(got, want)
+    rank = epsilon_rank(F, CV, eps, tol=0.0)
+    assert sorted(rank) == list(range(n))
+    for i, j in itertools.permutations(range(n), 2):
+        if rank[i] < rank[j]:
+            assert not want[j, i]  # nobody ranked later beats one ranked earlier
+    if eps == 0.0:  # Deb's rules, except equal infeasible violations compare by F
+        deb = deb_better(F[:, None], CV[:, None], F[None, :], CV[None, :], tol=0.0)
+        tie = (CV[:, None] == CV[None, :]) & (CV[:, None] > 0.0)
+        assert np.array_equal(got[~tie], deb[~tie])
+        assert np.array_equal(got[tie], (F[:, None] < F[None, :])[tie])
+
+
+def test_fly_back_moves_only_the_masked_particles():
+    X, V = np.array([[0.1, 0.2], [0.3, 0.4]]), np.array([[1.0, -1.0], [2.0, 2.0]])
+    Xp = np.array([[0.5, 0.5], [0.6, 0.6]])
+    Xn, Vn = fly_back(X, V, Xp, np.array([False, True]), -0.5)
+    assert np.array_equal(Xn, [[0.1, 0.2], [0.6, 0.6]])
+    assert np.array_equal(Vn, [[1.0, -1.0], [-1.0, -1.0]])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"mode": "penalty"}, "constraints must be one of 'deb', 'epsilon'"),
+        ({"mode": "epsilon", "theta": 1.5}, "theta must be in"),
+        ({"mode": "epsilon", "tau_c": 0.0}, "tau_c must be in"),
+        ({"mode": "epsilon", "cp": -1.0}, "cp must be a real number > 0"),
+        ({"mode": "epsilon", "fly_back": "yes"}, "fly_back must be True or False"),
+    ],
+)
+def test_constraint_handling_validation(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ConstraintHandling(**kwargs)
+
+
+@pytest.mark.parametrize("cls", ALGORITHMS.values())
+def test_constraints_keyword_validation(cls):
+    with pytest.raises(ValueError, match="constraints must be one of"):
+        cls(constraints="penalty")
+    with pytest.raises(ValueError, match="constraints must be one of"):
+        cls(constraints=3)
+
+
+# ---------------------------------------------------------------------------------------------
+# Presets
+# ---------------------------------------------------------------------------------------------
+
+
+def test_presets():
+    assert ImprovedSPSO.preset("auv").parameters == ImprovedSPSO().parameters
+    general = ImprovedSPSO.preset("general").parameters
+    assert general["constraints"]["mode"] == "epsilon"
+    assert general == ImprovedSPSO(**PRESETS["general"]).parameters
+    assert general != ImprovedSPSO().parameters
+    assert ImprovedSPSO.preset("general", pop_size=20).parameters == general | {"pop_size": 20}
+    spec = ImprovedSPSO.spec_defaults().parameters
+    assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
+    with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):
+        ImprovedSPSO.preset("paper")

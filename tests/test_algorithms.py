@@ -620,7 +620,7 @@ def test_parameters_and_public_names():
         "constraints": {
             "mode": "deb",
             "theta": 0.2,
-            "tau_c": 0.5,
+            "tau_c": 0.2,
             "cp": 3.0,
             "fly_back": False,
             "fly_back_velocity": -0.5,

@@ -24,6 +24,7 @@ def test_bench_quick_report_structure(tmp_path):
     report = (tmp_path / "report.md").read_text()
     for heading in ("## Headline ratios", "## 1. Quality at equal budget", "## 2. Speed",
                     "## 3. Cost growth", "## 4. Feasibility against the budget", "### space1",
+                    "## 5. The swarms on pymoo's constrained suite",
                     "### space2"):  # fmt: skip
         assert heading in report, heading
     assert "quick mode" in report and "×" in report
@@ -32,6 +33,10 @@ def test_bench_quick_report_structure(tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
     res = json.loads((tmp_path / "results.json").read_text())
     assert set(res) >= {"machine", "evaluate", "simulation", "quality", "growth", "budget"}
+    assert set(res["constrained"]["problems"]) == {"g1", "g6", "g9"}
+    for cell in res["constrained"]["problems"].values():
+        for row in cell["rows"]:
+            assert row["runs"] == 2 and 0 <= row["feasible"] <= 2
     q = res["quality"]["scenarios"]
     names = {row["algorithm"] for row in q["space1"]["rows"]}
     assert {"hybrid", "improved-spso", "spso2011", "pso", "pymoo-pso", "ga", "de", "cmaes"} <= names

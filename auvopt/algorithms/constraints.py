@@ -67,7 +67,7 @@ class ConstraintHandling:
 
     mode: str = "deb"
     theta: float = 0.2
-    tau_c: float = 0.5
+    tau_c: float = 0.2
     cp: float = 3.0
     fly_back: bool = False
     fly_back_velocity: float = -0.5

@@ -36,7 +36,6 @@ PLANNERS = {
     "improved-spso (general)": lambda pop_size: ImprovedSPSO.preset("general", pop_size=pop_size),
     "spso2011 (deb)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="deb"),
     "improved-spso (auv)": lambda pop_size: ImprovedSPSO.preset("auv", pop_size=pop_size),
-    "improved-spso (SPEC)": lambda pop_size: ImprovedSPSO.spec_defaults(pop_size=pop_size),
 }
 """Label -> factory of a fresh algorithm with population ``pop_size``.  ``(deb)`` is the old
 constraint handling (``constraints="deb"``), kept to show what the ε mode changed."""

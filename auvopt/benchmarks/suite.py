@@ -7,7 +7,8 @@ Sections, each printed as ratios against peers measured in the same run:
    time against pymoo's PSO (from section 1), the closed-loop simulation's real-time factor and
    its ratio against ``scipy.integrate.solve_ivp`` (:mod:`~.simulation`);
 3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`);
-4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`).
+4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`);
+5. the swarms on pymoo's constrained g-suite against pymoo's PSO and DE (:mod:`~.constrained`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -25,7 +26,7 @@ import numpy as np
 import pymoo
 
 import auvopt
-from auvopt.benchmarks import budget, evaluate, growth, quality, simulation
+from auvopt.benchmarks import budget, constrained, evaluate, growth, quality, simulation
 from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["machine_info", "run_suite"]
@@ -85,16 +86,18 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     """Run every section, write the report; returns the results dictionary."""
     t0 = time.perf_counter()
     results = {"machine": machine_info(), "quick": quick}
-    log("[1/5] evaluation throughput ...")
+    log("[1/6] evaluation throughput ...")
     results["evaluate"] = evaluate.run(quick)
-    log("[2/5] closed-loop simulation ...")
+    log("[2/6] closed-loop simulation ...")
     results["simulation"] = simulation.run(quick)
-    log("[3/5] quality at equal budget ...")
+    log("[3/6] quality at equal budget ...")
     results["quality"] = quality.run(quick, update=not quick)
-    log("[4/5] cost growth ...")
+    log("[4/6] cost growth ...")
     results["growth"] = growth.run(quick)
-    log("[5/5] feasibility against the budget ...")
+    log("[5/6] feasibility against the budget ...")
     results["budget"] = budget.run(quick)
+    log("[6/6] pymoo's constrained suite ...")
+    results["constrained"] = constrained.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
@@ -203,4 +206,17 @@ def report_markdown(r: dict) -> str:
         budget.format_table(r["budget"]),
         "",
     ]
+    if "constrained" in r:
+        c = r["constrained"]
+        lines += [
+            "## 5. The swarms on pymoo's constrained suite",
+            "",
+            f"pymoo's g-problems, {c['n_evals']:,} evaluations, population {c['pop_size']}, "
+            f"seeds {c['seeds'][0]}–{c['seeds'][-1]}; feasible means pymoo's `CV <= 0`. "
+            'The swarms use `constraints="epsilon"` unless marked `(deb)` '
+            "(`docs/guide/constraints.md`).",
+            "",
+            constrained.format_table(c),
+            "",
+        ]
     return "\n".join(lines)

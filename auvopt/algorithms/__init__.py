@@ -1,6 +1,7 @@
 """Swarm optimisers of SPEC §5 as pymoo algorithms: classic PSO, SPSO2011 and ImprovedSPSO."""
 
 from auvopt.algorithms.base import BatchEvaluator
+from auvopt.algorithms.constraints import ConstraintHandling
 from auvopt.algorithms.hybrid import Hybrid
 from auvopt.algorithms.improved_spso import ImprovedSPSO, ImprovedSPSOParams
 from auvopt.algorithms.pso import PSO, PSOParams
@@ -10,6 +11,7 @@ __all__ = [
     "BatchEvaluator",
     "Hybrid",
     "C_SPSO",
+    "ConstraintHandling",
     "PSO",
     "SPSO2011",
     "W_SPSO",

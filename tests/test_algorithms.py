@@ -605,7 +605,8 @@ def test_parameters_and_public_names():
     p = ImprovedSPSO(k_max=7).parameters
     assert p["k_max"] == 7 and p["sigma"] == 0.2 and p["mutation_trigger"] == "global"
     spec = ImprovedSPSO.spec_defaults().parameters
-    assert spec == ImprovedSPSO().parameters | SPEC_DEFAULTS  # it changes exactly those
+    # it changes exactly those
+    assert spec == ImprovedSPSO().parameters | SPEC_DEFAULTS | {"preset": "spec"}
     assert (spec["K"], spec["w0"], spec["w_max"], spec["w_min"], spec["t_min"]) == (
         3, 0.6, 0.9, 0.4, 0.2
     )  # fmt: skip

@@ -250,6 +250,12 @@ def test_presets():
     assert general == ImprovedSPSO(**PRESETS["general"]).parameters
     assert general != ImprovedSPSO().parameters
     assert ImprovedSPSO.preset("general", pop_size=20).parameters == general | {"pop_size": 20}
+    # the derived name, for provenance (pop_size does not change it)
+    assert ImprovedSPSO().parameters["preset"] == "auv"
+    assert general["preset"] == "general"
+    assert ImprovedSPSO.spec_defaults(pop_size=60).parameters["preset"] == "spec"
+    assert ImprovedSPSO(k_max=8).parameters["preset"] == "custom"
+    assert ImprovedSPSO(constraints="epsilon").parameters["preset"] == "custom"
     spec = ImprovedSPSO.spec_defaults().parameters
     assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
     with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):

@@ -18,7 +18,7 @@ With ``w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False`` it is :class:`SPSO2011`,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -122,6 +122,9 @@ class ImprovedSPSOParams:
     c1: float | None = None
     c2: float | None = None
     constraints: ConstraintHandling = ConstraintHandling()
+    preset: str = field(init=False)
+    """Derived, for provenance: ``"auv"``, ``"general"`` or ``"spec"`` when every parameter but
+    ``pop_size`` is that of :data:`PRESETS` / :data:`SPEC_DEFAULTS`, else ``"custom"``."""
 
     def __post_init__(self):
         def put(name, value):
@@ -157,6 +160,18 @@ class ImprovedSPSOParams:
         for name in ("c1", "c2"):
             if getattr(self, name) is not None:
                 put(name, check_real(name, getattr(self, name), low=0.0))
+        put("preset", _preset_name(self))
+
+
+def _preset_name(params) -> str:
+    """The name of the parameter set ``params`` equals, ignoring ``pop_size`` (else "custom")."""
+    defaults = {f.name: f.default for f in fields(params) if f.init and f.name != "pop_size"}
+    for name, values in (*PRESETS.items(), ("spec", SPEC_DEFAULTS)):
+        target = defaults | {k: v for k, v in values.items() if k != "pop_size"}
+        target["constraints"] = constraint_handling(target["constraints"])
+        if all(getattr(params, k) == v for k, v in target.items()):
+            return name
+    return "custom"
 
 
 class ImprovedSPSO(SPSOCore):
@@ -167,7 +182,8 @@ class ImprovedSPSO(SPSOCore):
     planners and command line use — with Deb's rules (SPEC §5) as the constraint handling.
     ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
     comparison; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (SPEC §5).
-    ``parameters`` records every value, so each run's provenance says which one it used.
+    ``parameters`` records every value and the derived ``preset`` (``"auv"``, ``"general"``,
+    ``"spec"`` or ``"custom"``), so each run's provenance says which one it used.
 
     Parameters
     ----------

@@ -1,11 +1,12 @@
 """Convergence study of the paper's claim that ImprovedSPSO converges faster (issue 15).
 
 For PSO, SPSO2011 and ImprovedSPSO (each preset and the SPEC §5 values) on space1, space2,
-narrow and forest, on seeds no benchmark uses (5000 and up; benchmarks use 1-8): the number of
-evaluations to the first feasible path and the best-so-far penalty fitness at 10, 25, 50 and
-100% of the budget, with two-sided Mann–Whitney U tests of every ImprovedSPSO setting against PSO
-and against SPSO2011.  Each run is :func:`auvopt.experiments.runner.plan` (penalty form, as
-``auvopt plan``), so the curves are what a user gets.
+narrow and forest, on seeds that neither a benchmark (1-12) nor the issue-3 tuning of the AUV
+preset (1000-7999) used, 9000 and up: the number of evaluations to the first feasible path
+and the best-so-far penalty fitness at 10, 25, 50 and 100% of the budget, with two-sided
+Mann–Whitney U tests of every ImprovedSPSO setting against PSO and against SPSO2011.  Each run
+is :func:`auvopt.experiments.runner.plan` (penalty form, as ``auvopt plan``), so the curves are
+what a user gets.
 
 A path is feasible when its penalty fitness is below ``w3`` (100): an infeasible path pays
 ``w3 (1 + V)``, a feasible one ``w1 F1 + w2 F2`` (SPEC §4), and under the penalty the first
@@ -62,7 +63,7 @@ def run(
     """Run the study; returns per-run values, medians and the Mann–Whitney tests."""
     scenarios = list(scenarios or (("space1", "space2") if quick else SCENARIOS))
     planners = list(planners or PLANNERS)
-    seeds = list(seeds or (range(5000, 5004) if quick else range(5000, 5012)))
+    seeds = list(seeds or (range(9000, 9004) if quick else range(9000, 9012)))
     n_evals = n_evals or (2_000 if quick else 10_000)
     out = {
         "seeds": seeds,

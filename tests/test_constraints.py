@@ -236,6 +236,11 @@ def test_constraints_keyword_validation(cls):
         cls(constraints="penalty")
     with pytest.raises(ValueError, match="constraints must be one of"):
         cls(constraints=3)
+    with pytest.raises(ValueError, match="unknown key"):
+        cls(constraints={"mode": "epsilon", "tau": 0.3})
+    # the recorded dict builds the same algorithm again
+    recorded = cls(constraints=ConstraintHandling("epsilon", tau_c=0.4)).parameters["constraints"]
+    assert cls(constraints=recorded).parameters["constraints"] == recorded
 
 
 # ---------------------------------------------------------------------------------------------

@@ -32,7 +32,7 @@ Engineering Optimization 36 (2004) 585–605 (the fly-back mechanism).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -100,13 +100,18 @@ class ConstraintHandling:
 
 
 def constraint_handling(value) -> ConstraintHandling:
-    """A :class:`ConstraintHandling` from a mode name or an instance (``constraints=``)."""
+    """A :class:`ConstraintHandling` from a mode name, a dict of its fields or an instance."""
     if isinstance(value, ConstraintHandling):
         return value
     if isinstance(value, str):
         return ConstraintHandling(value)
+    if isinstance(value, dict):  # as recorded in a run's provenance
+        unknown = sorted(set(value) - {f.name for f in fields(ConstraintHandling)})
+        if unknown:
+            raise ValueError(f"constraints: unknown key(s) {', '.join(unknown)}")
+        return ConstraintHandling(**value)
     raise ValueError(
-        f"constraints must be one of {', '.join(map(repr, CONSTRAINT_MODES))} or a "
+        f"constraints must be one of {', '.join(map(repr, CONSTRAINT_MODES))}, a dict or a "
         f"ConstraintHandling, got {value!r}"
     )
 

@@ -40,12 +40,14 @@ from auvopt.algorithms.common import FEASIBILITY_TOL, deb_better, deb_rank
 
 __all__ = [
     "CONSTRAINT_MODES",
+    "Comparison",
     "ConstraintHandling",
     "DebArchive",
     "constraint_handling",
     "epsilon_better",
     "epsilon_level",
     "epsilon_rank",
+    "fly_back",
     "initial_epsilon",
 ]
 

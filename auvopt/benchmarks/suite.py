@@ -9,6 +9,7 @@ Sections, each printed as ratios against peers measured in the same run:
 3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`);
 4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`);
 5. generated scenes: feasible rate, gap to the best path found, time (:mod:`~.generated`).
+6. the swarms on pymoo's constrained g-suite against pymoo's PSO and DE (:mod:`~.constrained`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -26,7 +27,16 @@ import numpy as np
 import pymoo
 
 import auvopt
-from auvopt.benchmarks import budget, evaluate, generated, growth, large, quality, simulation
+from auvopt.benchmarks import (
+    budget,
+    constrained,
+    evaluate,
+    generated,
+    growth,
+    large,
+    quality,
+    simulation,
+)
 from auvopt.benchmarks.headlines import headlines_markdown
 from auvopt.experiments.output import AtomicOutput
 
@@ -87,18 +97,20 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     """Run every section, write the report; returns the results dictionary."""
     t0 = time.perf_counter()
     results = {"machine": machine_info(), "quick": quick}
-    log("[1/5] evaluation throughput ...")
+    log("[1/7] evaluation throughput ...")
     results["evaluate"] = evaluate.run(quick)
-    log("[2/5] closed-loop simulation ...")
+    log("[2/7] closed-loop simulation ...")
     results["simulation"] = simulation.run(quick)
-    log("[3/5] quality at equal budget ...")
+    log("[3/7] quality at equal budget ...")
     results["quality"] = quality.run(quick, update=not quick)
-    log("[4/5] cost growth ...")
+    log("[4/7] cost growth ...")
     results["growth"] = growth.run(quick)
-    log("[5/5] feasibility against the budget ...")
+    log("[5/7] feasibility against the budget ...")
     results["budget"] = budget.run(quick)
-    log("[+] generated scenes ...")
+    log("[6/7] generated scenes ...")
     results["generated"] = generated.run(quick)
+    log("[7/7] pymoo's constrained suite ...")
+    results["constrained"] = constrained.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
@@ -217,4 +229,17 @@ def report_markdown(r: dict) -> str:
         generated.format_table(r["generated"]),
         "",
     ]
+    if "constrained" in r:
+        c = r["constrained"]
+        lines += [
+            "## 6. The swarms on pymoo's constrained suite",
+            "",
+            f"pymoo's g-problems, {c['n_evals']:,} evaluations, population {c['pop_size']}, "
+            f"seeds {c['seeds'][0]}–{c['seeds'][-1]}; feasible means pymoo's `CV <= 0`. "
+            'The swarms use `constraints="epsilon"` unless marked `(deb)` '
+            "(`docs/guide/constraints.md`).",
+            "",
+            constrained.format_table(c),
+            "",
+        ]
     return "\n".join(lines)

@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 import auvopt
 from auvopt.benchmarks.best_known import best_known
-from auvopt.sim.integrator import N_Z, closed_loop
+from auvopt.sim.integrator import DONE, N_Z, closed_loop
 from auvopt.sim.simulate import initial_state
 
 
@@ -98,7 +98,7 @@ def _step_loop(loop, p, z0, n_steps):
         trigger()
         traj[i] = z_next
         z[:] = z_next
-        if z_next[-1] > 0.5:
+        if z_next[DONE] > 0.5:
             return traj[: i + 1]
     return traj
 

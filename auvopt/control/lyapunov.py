@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from auvopt.guidance.ilos import ilos_angles, ilos_integral_rates
 from auvopt.guidance.lookahead import (
     desired_rates,
     lookahead_angles,
@@ -78,16 +79,24 @@ def lyapunov_function(e_u, e_q, e_r):
     return 0.5 * (e_u * e_u + e_q * e_q + e_r * e_r)
 
 
-def controller_function(params: AUVParams | None = None) -> ca.Function:
+def controller_function(
+    params: AUVParams | None = None, guidance: str = "lookahead"
+) -> ca.Function:
     """The guidance + controller ``κ`` as a CasADi SX Function named ``"kappa"``.
 
     Inputs: ``x`` (10, state), ``P0``, ``P1`` (3, the active segment's end points, m) and ``c``
     (the parameters :data:`CONTROLLER_PARAMETERS`).  Outputs: ``tau`` (saturated, 3),
     ``tau_raw`` (unsaturated, 3), ``guide`` = ``[ψ_d, θ_d, q_d, r_d]``,
     ``err`` = ``[e_u, e_q, e_r]`` and ``path_err`` = ``[x_e, y_e, z_e]``.
+
+    ``guidance="ilos"`` (:mod:`auvopt.guidance.ilos`) adds the input ``ilos`` =
+    ``[y_int, z_int, σ_h, σ_v]`` and the output ``ilos_rate`` = ``[ẏ_int, ż_int]``; ``q̇_d``,
+    ``ṙ_d`` then also carry the integral states' rates.
     """
     if params is None:
         params = AUVParams()
+    if guidance not in ("lookahead", "ilos"):
+        raise ValueError(f"guidance = {guidance!r}: must be lookahead or ilos")
     x = ca.SX.sym("x", N_STATES)
     P0 = ca.SX.sym("P0", 3)
     P1 = ca.SX.sym("P1", 3)
@@ -97,12 +106,21 @@ def controller_function(params: AUVParams | None = None) -> ca.Function:
 
     alpha, beta = segment_angles(P0, P1)
     x_e, y_e, z_e = path_frame_errors(x[0:3], P0, P1)
-    psi_d, theta_d = lookahead_angles(alpha, beta, y_e, z_e, k["delta_h"], k["delta_v"])
+    if guidance == "ilos":
+        g = ca.SX.sym("ilos", 4)
+        args = (y_e, z_e, g[0], g[1], k["delta_h"], k["delta_v"], g[2], g[3])
+        psi_d, theta_d = ilos_angles(alpha, beta, *args)
+        g_dot = ca.vertcat(*ilos_integral_rates(*args))
+    else:
+        psi_d, theta_d = lookahead_angles(alpha, beta, y_e, z_e, k["delta_h"], k["delta_v"])
     q_d, r_d = desired_rates(x[4], x[3], psi_d, theta_d, k["k_psi"], k["k_theta"])
 
     xdot = auv_xdot(x, tau_sym, params)
     q_d_dot = ca.jtimes(q_d, x, xdot)
     r_d_dot = ca.jtimes(r_d, x, xdot)
+    if guidance == "ilos":
+        q_d_dot = q_d_dot + ca.jtimes(q_d, g[0:2], g_dot)
+        r_d_dot = r_d_dot + ca.jtimes(r_d, g[0:2], g_dot)
     if ca.depends_on(ca.vertcat(q_d_dot, r_d_dot), tau_sym):
         raise RuntimeError("desired-rate derivatives depend on tau: algebraic loop")
 
@@ -112,6 +130,15 @@ def controller_function(params: AUVParams | None = None) -> ca.Function:
     tau_max = ca.vertcat(k["tau_u_max"], k["tau_q_max"], k["tau_r_max"])
     tau = saturate(tau_raw, tau_max)
     errors = ca.vertcat(x[5] - k["u_d"], x[8] - q_d, x[9] - r_d)
+    if guidance == "ilos":
+        return ca.Function(
+            "kappa",
+            [x, P0, P1, c, g],
+            [tau, tau_raw, ca.vertcat(psi_d, theta_d, q_d, r_d), errors]
+            + [ca.vertcat(x_e, y_e, z_e), g_dot],
+            ["x", "P0", "P1", "c", "ilos"],
+            ["tau", "tau_raw", "guide", "err", "path_err", "ilos_rate"],
+        )
     return ca.Function(
         "kappa",
         [x, P0, P1, c],

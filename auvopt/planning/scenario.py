@@ -19,9 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from auvopt.planning.current import CurrentField, parse_current
+
 __all__ = ["Box", "Scenario", "ScenarioError", "Sphere", "load_scenario", "shipped_scenarios"]
 
-_TOP_KEYS = {"name", "description", "space", "mission", "obstacles"}
+_TOP_KEYS = {"name", "description", "space", "mission", "obstacles", "current"}
 _SPACE_KEYS = {"lower", "upper"}
 _MISSION_KEYS = {
     "start",
@@ -97,9 +99,13 @@ class Scenario:
     source: str = field(default="<scenario>", compare=False)
     toml_text: str = field(default="", compare=False, repr=False)
     """The TOML text this scenario was loaded from (or an equivalent one), see :meth:`to_toml`."""
+    current: CurrentField | None = None
+    """The ocean current of the ``[current]`` table (:mod:`auvopt.planning.current`), or None."""
 
     def __post_init__(self):
         _validate(self)
+        if self.current is not None:
+            self.current.check_covers(self.lower, self.upper, self.source)
         if not self.toml_text:
             object.__setattr__(self, "toml_text", _to_toml(self))
 
@@ -241,7 +247,12 @@ def _from_dict(data: dict, source: str, text: str) -> Scenario:
     if isinstance(waypoints, bool) or not isinstance(waypoints, int):
         raise ScenarioError(source, "mission.waypoints", waypoints, "must be an integer")
 
+    base = None if source.startswith("<") else Path(source).resolve().parent
+    current = parse_current(data.get("current"), source, base)
+    if current is not None and current.kind == "grid":
+        text = ""  # regenerated with the file's absolute path, so the text stands alone
     return Scenario(
+        current=current,
         name=name,
         description=description,
         lower=_vec3(space, "lower", source, "space"),
@@ -387,6 +398,8 @@ def _to_toml(s: Scenario) -> str:
     for b in s.boxes:
         lines += ["[[obstacles]]", 'type = "box"', f"lower = {_fmt(b.lower)}"]
         lines.append(f"upper = {_fmt(b.upper)}")
+    if s.current is not None:
+        lines += ["[current]" if s.current.kind != "layers" else "", s.current.toml]
     return "\n".join(lines) + "\n"
 
 

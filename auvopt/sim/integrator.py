@@ -30,25 +30,37 @@ import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
 from auvopt.control.lyapunov import CONTROLLER_PARAMETERS, controller_function
 from auvopt.guidance.lookahead import path_frame_errors, should_switch
+from auvopt.vehicle.current import current_function
 from auvopt.vehicle.model import N_STATES, auv_xdot
 from auvopt.vehicle.params import AUVParams
 
 __all__ = [
+    "DONE",
+    "N_PLANT",
     "OUTPUT_NAMES",
+    "PLANT_PARAMETERS",
     "ClosedLoop",
     "HorizonRunner",
     "closed_loop",
     "compiler_available",
 ]
 
-N_Z = N_STATES + 2
-"""Size of the loop state z = [x, k, done]."""
+N_Z = N_STATES + 5
+"""Size of the loop state z = [x (10), k, done, t, y_int, z_int]."""
+_T = N_STATES + 2
+_I = N_STATES + 3
+DONE = N_STATES + 1
+"""Row of the goal flag in z."""
+PLANT_PARAMETERS = tuple(AUVParams.__dataclass_fields__)
+"""Order of the run-time plant parameters (``runtime_plant=True``): the AUVParams fields."""
+N_PLANT = len(PLANT_PARAMETERS)
 OUTPUT_NAMES = (
     "tau_u",
     "tau_q",
@@ -70,7 +82,7 @@ OUTPUT_NAMES = (
     "done",
 )
 """Rows of the per-step output (evaluated at the state *before* the step)."""
-_N_EXTRA = 3  # dt, R_acc, n_segments
+_N_EXTRA = 8  # dt, R_acc, n_segments, sigma_h, sigma_v, current offset (3)
 _MIN_CAPACITY = 16
 
 _lock = threading.Lock()
@@ -81,10 +93,12 @@ _cache: dict[tuple, ClosedLoop] = {}
 class ClosedLoop:
     """Generated closed-loop Functions for one vehicle and waypoint capacity.
 
-    ``step``: ``(z[12], p) -> (z_next[12], out[18])``; ``horizon``: ``chunk`` steps at once,
-    ``(z0[12], p) -> (Z[12 × chunk], OUT[18 × chunk])``; ``rhs``: the continuous closed loop
-    ``(x[10], k, p) -> xdot[10]`` for reference integrators; ``backend``: ``"compiled"`` or
-    ``"vm"``.
+    ``step``: ``(z[15], p) -> (z_next[15], out[18])``; ``horizon``: ``chunk`` steps at once,
+    ``(z0[15], p) -> (Z[15 × chunk], OUT[18 × chunk])``; ``rhs``: the continuous closed loop
+    ``(x[10], k, p) -> xdot[10]`` at t = 0 for reference integrators (``rhs_t`` adds the time
+    input ``t``; with ILOS ``x`` carries the two integral states, 12 rows); ``backend``:
+    ``"compiled"`` or ``"vm"``.  ``guidance``, ``current`` and ``runtime_plant`` are the options
+    of :func:`closed_loop` it was built with.
     """
 
     step: ca.Function
@@ -93,24 +107,37 @@ class ClosedLoop:
     capacity: int
     chunk: int
     backend: str
+    rhs_t: ca.Function | None = None
+    guidance: str = "lookahead"
+    current: object = None
+    runtime_plant: bool = False
 
     def runner(self, p: np.ndarray) -> HorizonRunner:
         """A zero-copy caller of :attr:`horizon` for the parameter vector ``p``."""
         return HorizonRunner(self.horizon, p, self.chunk)
 
-    def parameter_vector(self, settings, waypoints: np.ndarray) -> np.ndarray:
-        """The run-time parameter vector ``p`` for a path ``waypoints`` ``(N, 3)``."""
+    def parameter_vector(
+        self, settings, waypoints: np.ndarray, current_offset=(0.0, 0.0, 0.0), plant=None
+    ) -> np.ndarray:
+        """The run-time parameter vector ``p`` for a path ``waypoints`` ``(N, 3)``.
+
+        ``current_offset``: a uniform current ``[u_N, u_E, u_D]`` (m/s) added to the field;
+        ``plant``: the simulated vehicle's :class:`AUVParams` when built with
+        ``runtime_plant=True`` (default: ``settings.vehicle``).
+        """
         W = np.asarray(waypoints, dtype=float)
         n = W.shape[0]
         if n > self.capacity:
             raise ValueError(f"{n} waypoints exceed the integrator capacity {self.capacity}")
         padded = np.vstack([W, np.repeat(W[-1:], self.capacity - n, axis=0)])
+        extra = [settings.dt, settings.R_acc, float(n - 1)]
+        extra += [getattr(settings, "ilos_sigma_h", 1.0), getattr(settings, "ilos_sigma_v", 1.0)]
+        extra += [float(v) for v in current_offset]
+        if self.runtime_plant:
+            plant = settings.vehicle if plant is None else plant
+            extra += [getattr(plant, name) for name in PLANT_PARAMETERS]
         return np.concatenate(
-            [
-                settings.controller_vector(),
-                [settings.dt, settings.R_acc, float(n - 1)],
-                padded.T.reshape(-1, order="F"),
-            ]
+            [settings.controller_vector(), extra, padded.T.reshape(-1, order="F")]
         )
 
 
@@ -146,15 +173,27 @@ def _capacity_for(n_points: int) -> int:
     return cap
 
 
-def _build_symbolic(params: AUVParams, capacity: int):
+def _build_symbolic(
+    params: AUVParams, capacity: int, current=None, guidance="lookahead", runtime_plant=False
+):
     n_c = len(CONTROLLER_PARAMETERS)
-    kappa = controller_function(params)
+    ilos = guidance == "ilos"
+    kappa = controller_function(params, guidance)
+    vc_fun = current_function(current)
+    n_plant = N_PLANT if runtime_plant else 0
     z = ca.SX.sym("z", N_Z)
-    p = ca.SX.sym("p", n_c + _N_EXTRA + 3 * capacity)
+    p = ca.SX.sym("p", n_c + _N_EXTRA + n_plant + 3 * capacity)
     c = p[:n_c]
     dt, R_acc, n_seg = p[n_c], p[n_c + 1], p[n_c + 2]
-    W = ca.reshape(p[n_c + _N_EXTRA :], 3, capacity)
-    x, k, done = z[:N_STATES], z[N_STATES], z[N_STATES + 1]
+    sig = p[n_c + 3 : n_c + 5]
+    dvc = p[n_c + 5 : n_c + 8]
+    if runtime_plant:
+        pv = p[n_c + _N_EXTRA : n_c + _N_EXTRA + n_plant]
+        plant = SimpleNamespace(**{n: pv[i] for i, n in enumerate(PLANT_PARAMETERS)})
+    else:
+        plant = params
+    W = ca.reshape(p[n_c + _N_EXTRA + n_plant :], 3, capacity)
+    x, k, done, t, gi = z[:N_STATES], z[N_STATES], z[N_STATES + 1], z[_T], z[_I : _I + 2]
 
     def point(j):
         acc = ca.SX.zeros(3)
@@ -173,26 +212,46 @@ def _build_symbolic(params: AUVParams, capacity: int):
     done_new = ca.logic_or(done, ca.logic_and(switch, is_last))
     P0n = ca.if_else(advance, P1, P0)
     P1n = ca.if_else(advance, point(k + 2), P1)
+    g0 = ca.if_else(advance, ca.SX.zeros(2), gi)
 
-    def closed(xs):
-        return auv_xdot(xs, kappa(xs, P0n, P1n, c)[0], params)
+    def closed(xs, ts, A, B):
+        """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B."""
+        v_c = vc_fun(xs[0:3], ts) + dvc
+        if ilos:
+            out = kappa(xs[:N_STATES], A, B, c, ca.vertcat(xs[N_STATES:], sig))
+            return ca.vertcat(auv_xdot(xs[:N_STATES], out[0], plant, v_c), out[5])
+        return auv_xdot(xs, kappa(xs, A, B, c)[0], plant, v_c)
 
-    k1 = closed(x)
-    k2 = closed(x + 0.5 * dt * k1)
-    k3 = closed(x + 0.5 * dt * k2)
-    k4 = closed(x + dt * k3)
-    x_rk4 = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    x_next = ca.if_else(done_new, x, x_rk4)
-    tau, tau_raw, guide, err, path_err = kappa(x, P0n, P1n, c)
+    s0 = ca.vertcat(x, g0) if ilos else x
+    k1 = closed(s0, t, P0n, P1n)
+    k2 = closed(s0 + 0.5 * dt * k1, t + 0.5 * dt, P0n, P1n)
+    k3 = closed(s0 + 0.5 * dt * k2, t + 0.5 * dt, P0n, P1n)
+    k4 = closed(s0 + dt * k3, t + dt, P0n, P1n)
+    s_rk4 = s0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    x_next = ca.if_else(done_new, x, s_rk4[:N_STATES])
+    if ilos:
+        i_h, i_v = CONTROLLER_PARAMETERS.index("delta_h"), CONTROLLER_PARAMETERS.index("delta_v")
+        bound = ca.vertcat(c[i_h] / sig[0], c[i_v] / sig[1])
+        g_next = ca.if_else(done_new, g0, ca.fmin(ca.fmax(s_rk4[N_STATES:], -bound), bound))
+        kout = kappa(x, P0n, P1n, c, ca.vertcat(g0, sig))
+    else:
+        g_next = gi
+        kout = kappa(x, P0n, P1n, c)
+    t_next = ca.if_else(done_new, t, t + dt)
+    tau, tau_raw, guide, err, path_err = kout[:5]
     out = ca.vertcat(tau, tau_raw, guide, err, path_err, k_new, done_new)
-    z_next, out = ca.cse([ca.vertcat(x_next, k_new, done_new), out])
+    z_next, out = ca.cse([ca.vertcat(x_next, k_new, done_new, t_next, g_next), out])
     step = ca.Function("auv_step", [z, p], [z_next, out], ["z", "p"], ["z_next", "out"])
 
-    xs = ca.SX.sym("x", N_STATES)
+    xs = ca.SX.sym("x", N_STATES + (2 if ilos else 0))
     ks = ca.SX.sym("k")
-    xdot = auv_xdot(xs, kappa(xs, point(ks), point(ks + 1), c)[0], params)
-    rhs = ca.Function("auv_rhs", [xs, ks, p], [xdot], ["x", "k", "p"], ["xdot"])
-    return step, rhs
+    ts = ca.SX.sym("t")
+    xdot = closed(xs, ts, point(ks), point(ks + 1))
+    rhs_t = ca.Function("auv_rhs_t", [xs, ks, p, ts], [xdot], ["x", "k", "p", "t"], ["xdot"])
+    rhs = ca.Function(
+        "auv_rhs", [xs, ks, p], [ca.substitute(xdot, ts, 0.0)], ["x", "k", "p"], ["xdot"]
+    )
+    return step, rhs, rhs_t
 
 
 def compiler_available() -> str | None:
@@ -247,20 +306,30 @@ def _compile(fun: ca.Function) -> ca.Function | None:
 
 
 def closed_loop(
-    params: AUVParams, n_points: int, chunk: int = 1000, backend: str = "auto"
+    params: AUVParams,
+    n_points: int,
+    chunk: int = 1000,
+    backend: str = "auto",
+    current=None,
+    guidance: str = "lookahead",
+    runtime_plant: bool = False,
 ) -> ClosedLoop:
     """The (cached) generated closed loop for ``n_points`` waypoints (start and goal included).
 
     ``backend``: ``"compiled"`` (raise ``RuntimeError`` if compiling fails), ``"vm"`` or
-    ``"auto"`` (compiled if possible, else the VM).
+    ``"auto"`` (compiled if possible, else the VM).  ``current``: a
+    :class:`~auvopt.planning.current.CurrentField` (or None, still water) built into the loop as
+    a CasADi interpolant; ``guidance``: ``"lookahead"`` (SPEC §7) or ``"ilos"``
+    (:mod:`auvopt.guidance.ilos`); ``runtime_plant``: the simulated vehicle's parameters are
+    run-time inputs (model mismatch: the controller keeps ``params``).
     """
     capacity = _capacity_for(n_points)
-    key = (params, capacity, chunk, backend)
+    key = (params, capacity, chunk, backend, current, guidance, runtime_plant)
     with _lock:
         hit = _cache.get(key)
         if hit is not None:
             return hit
-        step, rhs = _build_symbolic(params, capacity)
+        step, rhs, rhs_t = _build_symbolic(params, capacity, current, guidance, runtime_plant)
         z0 = ca.MX.sym("z0", N_Z)
         p = ca.MX.sym("p", step.size1_in(1))
         Z, O = step.mapaccum("auv_steps", chunk)(z0, ca.repmat(p, 1, chunk))
@@ -272,6 +341,8 @@ def closed_loop(
                 horizon, used = compiled, "compiled"
             elif backend == "compiled":
                 raise RuntimeError("compiling the CasADi closed-loop integrator failed")
-        loop = ClosedLoop(step, horizon, rhs, capacity, chunk, used)
+        loop = ClosedLoop(
+            step, horizon, rhs, capacity, chunk, used, rhs_t, guidance, current, runtime_plant
+        )
         _cache[key] = loop
         return loop

@@ -104,6 +104,8 @@ class TrackingReport:
     """Integrator back end that ran (``"compiled"`` or ``"vm"``)."""
     wall_time_s: float
     """Wall-clock time of the integration (s)."""
+    current: str | None = None
+    """The ocean current flown in (one line, see ``CurrentField.describe``); None in still water."""
 
     @property
     def n_samples(self) -> int:

@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from auvopt.control.lyapunov import CONTROLLER_PARAMETERS
+from auvopt.guidance.ilos import GUIDANCE_LAWS
 from auvopt.vehicle.params import TAU_Q_MAX, TAU_R_MAX, TAU_U_MAX, AUVParams
 
 __all__ = ["BACKENDS", "SettingsError", "TrackingSettings"]
@@ -20,7 +21,7 @@ class SettingsError(ValueError):
     """Invalid tracking settings or override keyword (the message names the field and value)."""
 
 
-_POSITIVE = (*CONTROLLER_PARAMETERS, "R_acc", "dt", "t_max_factor")
+_POSITIVE = (*CONTROLLER_PARAMETERS, "R_acc", "dt", "t_max_factor", "ilos_sigma_h", "ilos_sigma_v")
 """The fields that must be finite and > 0: every controller parameter and three more."""
 
 
@@ -66,6 +67,13 @@ class TrackingSettings:
     """RK4 steps integrated per call of the generated integrator (a horizon)."""
     backend: str = "auto"
     """Integrator back end, one of :data:`BACKENDS`."""
+    guidance: str = "lookahead"
+    """Guidance law: ``"lookahead"`` (SPEC §7, the paper's) or ``"ilos"`` (integral LOS,
+    :mod:`auvopt.guidance.ilos`)."""
+    ilos_sigma_h: float = 0.5
+    """ILOS horizontal integral gain σ_h (m/s), used with ``guidance="ilos"``."""
+    ilos_sigma_v: float = 0.5
+    """ILOS vertical integral gain σ_v (m/s), used with ``guidance="ilos"``."""
 
     def __post_init__(self):
         for name in _POSITIVE:
@@ -84,6 +92,11 @@ class TrackingSettings:
         if self.backend not in BACKENDS:
             raise SettingsError(
                 f"TrackingSettings.backend = {self.backend!r}: must be one of {', '.join(BACKENDS)}"
+            )
+        if self.guidance not in GUIDANCE_LAWS:
+            raise SettingsError(
+                f"TrackingSettings.guidance = {self.guidance!r}: "
+                f"must be one of {', '.join(GUIDANCE_LAWS)}"
             )
 
     @classmethod

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from auvopt.vehicle.model import N_STATES
 
 __all__ = [
     "WaypointsError",
+    "resolve_current",
     "initial_state",
     "obstacle_clearance",
     "polyline_offsets",
@@ -131,7 +133,9 @@ def _resolve_scenario(scenario):
     return load_scenario(scenario)
 
 
-def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -> TrackingReport:
+def simulate(
+    waypoints, scenario=None, settings=None, *, x0=None, current=None, **overrides
+) -> TrackingReport:
     """Fly the planned polyline in closed loop and report whether it is verified (SPEC §9).
 
     Parameters
@@ -146,6 +150,10 @@ def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -
         Defaults to ``TrackingSettings()``.
     x0 : array_like, shape (10,), optional
         Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (SPEC §6).
+    current : CurrentField or [u_N, u_E, u_D], optional
+        The ocean current (m/s, NED); default the scenario's ``[current]`` (still water without
+        one).  With a current, ``ν`` in the states is the velocity through the water
+        (:mod:`auvopt.vehicle.current`).
     **overrides
         Fields of :class:`TrackingSettings` to replace (an unknown name raises
         :class:`~auvopt.sim.settings.SettingsError`).
@@ -162,7 +170,15 @@ def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -
     W = _check_waypoints(waypoints)
     scenario = _resolve_scenario(scenario)
 
-    loop = closed_loop(settings.vehicle, W.shape[0], settings.chunk, settings.backend)
+    field = resolve_current(current, scenario)
+    loop = closed_loop(
+        settings.vehicle,
+        W.shape[0],
+        settings.chunk,
+        settings.backend,
+        current=field,
+        guidance=settings.guidance,
+    )
     p = loop.parameter_vector(settings, W)
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
     t_max = settings.t_max_factor * length / settings.u_d
@@ -183,7 +199,7 @@ def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -
         Zs.append(Zc)
         Os.append(Oc)
         bad = _first_bad(Zc, W[0], reach)
-        hit = np.flatnonzero(Oc[-1] > 0.5)
+        hit = np.flatnonzero(Oc[-1] > 0.5)  # the goal flag, last output row
         if hit.size and (bad is None or hit[0] <= bad):
             end = n_done + int(hit[0])
             break
@@ -203,7 +219,24 @@ def simulate(waypoints, scenario=None, settings=None, *, x0=None, **overrides) -
     O = O[:, : Z.shape[1]]
     wall = time.perf_counter() - tic
 
-    return _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, loop, wall)
+    report = _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, loop, wall)
+    if field is not None:
+        report = replace(report, current=field.describe())
+    return report
+
+
+def resolve_current(current, scenario):
+    """The :class:`CurrentField` of ``current`` (a field or 3 numbers), else the scenario's."""
+    from auvopt.planning.current import CurrentField
+
+    if current is None:
+        return getattr(scenario, "current", None)
+    if isinstance(current, CurrentField):
+        return current
+    try:
+        return CurrentField.uniform(list(np.asarray(current, dtype=float).reshape(-1)))
+    except (TypeError, ValueError) as exc:
+        raise WaypointsError(f"current = {current!r}: {exc}") from None
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

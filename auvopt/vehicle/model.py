@@ -24,10 +24,13 @@ N_STATES = 10
 N_CONTROLS = 3
 
 
-def auv_xdot(x, tau, params: AUVParams):
+def auv_xdot(x, tau, params: AUVParams, v_c=None):
     """Symbolic state derivative ``ẋ = f(x, τ)`` of SPEC §6 for CasADi ``x`` (10) and ``τ`` (3).
 
-    Works with ``SX`` or ``MX`` expressions; returns a 10-vector of the same type.
+    Works with ``SX`` or ``MX`` expressions; returns a 10-vector of the same type.  ``params``
+    may be any object with the :class:`AUVParams` attributes (numbers or CasADi symbols).
+    ``v_c``: an optional current ``[u_N, u_E, u_D]`` (m/s, NED) added to the position rates;
+    then ``ν`` in ``x`` is the velocity relative to the water (see :mod:`auvopt.vehicle.current`).
     """
     p = params
     _, _, _, theta, psi, u, v, w, q, r = (x[i] for i in range(N_STATES))
@@ -41,6 +44,10 @@ def auv_xdot(x, tau, params: AUVParams):
         q,
         r / c_th,
     ]
+    if v_c is not None:
+        eta_dot[0] = eta_dot[0] + v_c[0]
+        eta_dot[1] = eta_dot[1] + v_c[1]
+        eta_dot[2] = eta_dot[2] + v_c[2]
     nu_dot = [
         (p.m22 * v * r - p.m33 * w * q - p.d11 * u + tau_u) / p.m11,
         (-p.m11 * u * r - p.d22 * v) / p.m22,

@@ -144,7 +144,7 @@ def cmd_track(args) -> int:
     from auvopt.sim import simulate
 
     data, scenario, W = _read_plan(args.plan)
-    report = simulate(W, scenario)
+    report = simulate(W, scenario, guidance=args.guidance)
     out_dir = Path(args.out) if args.out else Path(args.plan).parent
     json_path = Path(args.json) if args.json else out_dir / "track.json"
     with AtomicOutput() as out:
@@ -287,6 +287,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
     p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
     p.add_argument("--json", help="tracking report JSON (default OUT/track.json)")
+    p.add_argument(
+        "--guidance",
+        choices=("lookahead", "ilos"),
+        default="lookahead",
+        help="guidance law: the paper's lookahead (default) or integral LOS",
+    )
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")

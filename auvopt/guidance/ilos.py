@@ -15,22 +15,39 @@ rate while the corrected error is large (the integral only builds up close to th
 applied after every integration step.  The integral states restart at zero on every segment switch
 (a new segment has a new path frame).
 
-Why it is needed — the standing offset of the lookahead law (SPEC §7).  On a straight segment in
-a constant current with the cross component ``V_c`` (m/s, positive to the right) and the speed
-through the water ``U = u_d``, a steady state has ``r = 0``; then the sway dynamics give
-``v_r = 0`` and the controller ``r = r_d = −k_ψ wrap(ψ − ψ_d)`` gives ``ψ = ψ_d``.  Zero cross-track
-rate, ``U sin(ψ − α) + V_c = 0``, needs ``tan(ψ − α) = −V_c / √(U² − V_c²)``, and the lookahead
-law ``ψ_d − α = atan(−y_e / Δ_h)`` holds that heading only at
+Why it is needed — the standing offset of the lookahead law (SPEC §7, §8).  On a straight,
+level segment (``α = β = 0`` without loss of generality) in a constant current with the cross
+component ``V_c`` (m/s, positive to the right of the path) and the speed through the water
+``U = u_d``, a steady state has ``r = 0``; the sway dynamics ``m22 v̇_r = −m11 u_r r − d22 v_r``
+then give ``v_r = 0``, and zero cross-track rate ``U sin ψ + V_c = 0`` fixes the crab angle
+``ψ = −asin(V_c / U)``.  The Lyapunov controller drives ``ė_r = ṙ_d − k_r e_r`` with ``ṙ_d``
+computed along the *still-water* model (it does not know the current): there the vehicle is
+believed to move across the path at ``ẏ_e = U sin ψ = −V_c``, so with
+``r_d = −k_ψ (ψ − ψ_d)``, ``ψ_d = atan(−y_e / Δ_h)``, ``∂ψ_d/∂y_e = −1 / (Δ_h (1 + y_e²/Δ_h²))``,
 
-    y_e = Δ_h V_c / √(U² − V_c²)          (e.g. 3.06 m for Δ_h = 15 m, V_c = 0.3, U = 1.5 m/s),
+    ṙ_d = k_ψ V_c / (Δ_h (1 + y_e²/Δ_h²)),
 
-and likewise ``z_e = Δ_v V_d / √(U² − V_d²)`` for a vertical current ``V_d`` (positive down).  ILOS
-holds the same heading with ``y_e = 0`` and ``σ_h y_int = Δ_h V_c / √(U² − V_c²)``.
+and ``r = 0`` needs ``k_r e_r = k_r (−r_d) = ṙ_d``, i.e.
+``ψ − ψ_d = V_c / (k_r Δ_h (1 + y_e²/Δ_h²))``.
+Together, the standing cross-track error of the lookahead law is the root of
+
+    y_e = Δ_h tan( asin(V_c / U) + V_c / (k_r Δ_h (1 + y_e²/Δ_h²)) )
+
+(3.21 m for Δ_h = 15 m, V_c = 0.3 m/s, U = 1.5 m/s, k_r = 2 1/s; the first term alone, the pure
+kinematic offset ``Δ_h V_c / √(U² − V_c²)``, is 3.06 m).  Vertically, with a current ``V_d``
+(m/s, positive down) the same steps give ``z_e = Δ_v tan(asin(V_d/U) + V_d / (k_q Δ_v (1 +
+z_e²/Δ_v²)))``, and ``U`` in the horizontal equation becomes ``U cos θ = √(U² − V_d²)`` (the
+pitch ``θ = asin(V_d/U)`` that rides the vertical current).  :func:`lookahead_offset` solves
+the equation by fixed-point iteration.  ILOS
+holds the same crab angle with ``y_e = 0``: the integral state takes up the whole right-hand
+side, ``σ_h y_int = Δ_h tan(…)`` at ``y_e = 0``.
 
 Pure functions of explicit arguments; numpy or CasADi alike (as :mod:`auvopt.guidance.lookahead`).
 """
 
 from __future__ import annotations
+
+import math
 
 from auvopt.guidance.lookahead import _ops
 
@@ -57,11 +74,18 @@ def ilos_integral_rates(y_e, z_e, y_int, z_int, delta_h, delta_v, sigma_h, sigma
     )
 
 
-def lookahead_offset(cross_current, speed, delta):
-    """Standing offset ``Δ V_c / √(U² − V_c²)`` (m) of the lookahead law in a constant current.
+def lookahead_offset(cross_current, speed, delta, k_rate, iterations: int = 100):
+    """Standing offset (m) of the lookahead law + Lyapunov controller in a constant current.
 
-    ``cross_current`` ``V_c`` (m/s, across the path), ``speed`` ``U`` (m/s, through the water,
-    ``|V_c| < U``), ``delta`` the lookahead distance Δ (m).
+    The root of ``e = Δ tan(asin(V_c/U) + V_c / (k Δ (1 + e²/Δ²)))`` (module docstring):
+    ``cross_current`` ``V_c`` (m/s across the path, ``|V_c| < U``; or the vertical current),
+    ``speed`` ``U`` (m/s through the water), ``delta`` Δ (m), ``k_rate`` the rate-loop gain
+    ``k_r`` (or ``k_q``) (1/s).  Fixed-point iteration (a contraction for these magnitudes).
     """
-    o = _ops(cross_current, speed, delta)
-    return delta * cross_current / o.sqrt(speed * speed - cross_current * cross_current)
+    e = 0.0
+    for _ in range(iterations):
+        e = delta * math.tan(
+            math.asin(cross_current / speed)
+            + cross_current / (k_rate * delta * (1.0 + (e / delta) ** 2))
+        )
+    return e

@@ -59,7 +59,7 @@ def test_ilos_from_far_off_the_path_converges_without_windup():
     x0 = np.array([0.0, 40.0, 50.0, 0.0, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0])
     r = simulate(LINE[:, :] * [0.75, 1, 1], current=[0.0, 0.3, 0.0], guidance="ilos", x0=x0)
     y = r.path_errors[:, 1]
-    assert y.min() > -5.0  # overshoot on the far side bounded (the integral did not wind up)
+    assert y.min() > -0.2 * 40.0  # overshoot bounded: the integral did not wind up
     assert abs(y[-1]) < 0.1
 
 

@@ -12,8 +12,10 @@ marine surface vessels in the presence of constant ocean currents", IEEE CDC; Fo
 of seconds.  Anti-windup: (i) Børhaug's rate law itself, whose denominator shrinks the integration
 rate while the corrected error is large (the integral only builds up close to the path), and
 (ii) a clamp ``|σ y_int| ≤ Δ_h``, ``|σ z_int| ≤ Δ_v`` (an integral crab angle of at most 45°),
-applied after every integration step.  The integral states restart at zero on every segment switch
-(a new segment has a new path frame).
+applied after every integration step.  The integral states are kept across segment switches: the
+current does not change when the path turns, and the crab correction built up on one segment is
+close to the one the next needs (on space1 in a 0.3 m/s cross current, resetting them at every
+switch doubles the cross-track RMS).
 
 Why it is needed — the standing offset of the lookahead law (SPEC §7, §8).  On a straight,
 level segment (``α = β = 0`` without loss of generality) in a constant current with the cross

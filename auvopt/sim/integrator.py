@@ -212,7 +212,6 @@ def _build_symbolic(
     done_new = ca.logic_or(done, ca.logic_and(switch, is_last))
     P0n = ca.if_else(advance, P1, P0)
     P1n = ca.if_else(advance, point(k + 2), P1)
-    g0 = ca.if_else(advance, ca.SX.zeros(2), gi)
 
     def closed(xs, ts, A, B):
         """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B."""
@@ -222,7 +221,7 @@ def _build_symbolic(
             return ca.vertcat(auv_xdot(xs[:N_STATES], out[0], plant, v_c), out[5])
         return auv_xdot(xs, kappa(xs, A, B, c)[0], plant, v_c)
 
-    s0 = ca.vertcat(x, g0) if ilos else x
+    s0 = ca.vertcat(x, gi) if ilos else x
     k1 = closed(s0, t, P0n, P1n)
     k2 = closed(s0 + 0.5 * dt * k1, t + 0.5 * dt, P0n, P1n)
     k3 = closed(s0 + 0.5 * dt * k2, t + 0.5 * dt, P0n, P1n)
@@ -232,8 +231,8 @@ def _build_symbolic(
     if ilos:
         i_h, i_v = CONTROLLER_PARAMETERS.index("delta_h"), CONTROLLER_PARAMETERS.index("delta_v")
         bound = ca.vertcat(c[i_h] / sig[0], c[i_v] / sig[1])
-        g_next = ca.if_else(done_new, g0, ca.fmin(ca.fmax(s_rk4[N_STATES:], -bound), bound))
-        kout = kappa(x, P0n, P1n, c, ca.vertcat(g0, sig))
+        g_next = ca.if_else(done_new, gi, ca.fmin(ca.fmax(s_rk4[N_STATES:], -bound), bound))
+        kout = kappa(x, P0n, P1n, c, ca.vertcat(gi, sig))
     else:
         g_next = gi
         kout = kappa(x, P0n, P1n, c)

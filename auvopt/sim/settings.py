@@ -70,9 +70,9 @@ class TrackingSettings:
     guidance: str = "lookahead"
     """Guidance law: ``"lookahead"`` (SPEC §7, the paper's) or ``"ilos"`` (integral LOS,
     :mod:`auvopt.guidance.ilos`)."""
-    ilos_sigma_h: float = 0.5
+    ilos_sigma_h: float = 1.0
     """ILOS horizontal integral gain σ_h (m/s), used with ``guidance="ilos"``."""
-    ilos_sigma_v: float = 0.5
+    ilos_sigma_v: float = 1.0
     """ILOS vertical integral gain σ_v (m/s), used with ``guidance="ilos"``."""
 
     def __post_init__(self):

@@ -134,7 +134,7 @@ def _resolve_scenario(scenario):
 
 
 def simulate(
-    waypoints, scenario=None, settings=None, *, x0=None, current=None, **overrides
+    waypoints, scenario=None, settings=None, *, x0=None, current=None, plant=None, **overrides
 ) -> TrackingReport:
     """Fly the planned polyline in closed loop and report whether it is verified (SPEC §9).
 
@@ -154,6 +154,9 @@ def simulate(
         The ocean current (m/s, NED); default the scenario's ``[current]`` (still water without
         one).  With a current, ``ν`` in the states is the velocity through the water
         (:mod:`auvopt.vehicle.current`).
+    plant : AUVParams, optional
+        The simulated vehicle when it differs from the controller's model ``settings.vehicle``
+        (model mismatch); its parameters are run-time inputs of the generated loop.
     **overrides
         Fields of :class:`TrackingSettings` to replace (an unknown name raises
         :class:`~auvopt.sim.settings.SettingsError`).
@@ -178,8 +181,9 @@ def simulate(
         settings.backend,
         current=field,
         guidance=settings.guidance,
+        runtime_plant=plant is not None,
     )
-    p = loop.parameter_vector(settings, W)
+    p = loop.parameter_vector(settings, W, plant=plant)
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
     t_max = settings.t_max_factor * length / settings.u_d
     n_max = math.ceil(t_max / settings.dt - 1e-9)

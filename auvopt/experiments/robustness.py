@@ -1,0 +1,397 @@
+"""Monte Carlo robustness of a planned path (issue 13): ``auvopt.robustness`` and ``auvopt robust``.
+
+``N`` closed-loop flights of the same planned path, each with
+
+- **model mismatch**: every mass/added-mass term ``m11 … m66`` and every damping term
+  ``d11 … d66`` of the *simulated* vehicle multiplied by an independent factor
+  ``U(1 − mismatch, 1 + mismatch)`` (the controller keeps the nominal model, SPEC §8);
+- **initial pose and speed errors**: position ``N(0, position_sigma²)`` per axis (m), heading
+  ``N(0, heading_error²)`` (degrees in the options), surge ``|N(0, speed_sigma²)|`` (m/s) instead
+  of SPEC §6's ``u = 0``;
+- **current perturbation**: a uniform horizontal current ``N(0, current_sigma²)`` per component
+  (m/s, north and east) added to the scenario's own ``[current]`` (or to still water).
+
+Every number is drawn up front, sample ``i`` from its own stream spawned from
+``numpy.random.SeedSequence(seed)`` (:func:`draw_samples`), so a row depends on the seed and its
+index only — not on N, the batching, the scheduler or a worker lost on the way.
+The flights are run in batches by :func:`auvopt.sim.batch.simulate_batch` (a CasADi ``map``
+over the samples of a batch) and the batches are spread over dask.distributed exactly like
+:func:`auvopt.experiments.study.study`: an in-process ``LocalCluster`` by default, an existing
+scheduler by address, a ``distributed.Client``, or ``"sync"`` (in this process, no dask).  A
+lost worker's batches are re-run by dask (they are pure functions of their inputs).
+
+Reported: P(verified) and P(collision) with 95 % Wilson score intervals; quantiles of the
+smallest clearance (m) and of the cross-track RMS and max (m), each with a distribution-free 95 %
+interval from the binomial order statistics.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from auvopt.experiments.study import SYNC, _check_scheduler, _ClientFor
+from auvopt.sim.settings import TrackingSettings
+from auvopt.sim.simulate import initial_state
+from auvopt.vehicle.params import AUVParams
+
+__all__ = [
+    "MISMATCH_PARAMETERS",
+    "QUANTILES",
+    "RobustnessError",
+    "RobustnessOptions",
+    "RobustnessResult",
+    "draw_samples",
+    "robustness",
+    "wilson_interval",
+]
+
+MISMATCH_PARAMETERS = ("m11", "m22", "m33", "m55", "m66", "d11", "d22", "d33", "d55", "d66")
+"""The vehicle parameters scaled by the mismatch factors (mass incl. added mass, damping)."""
+QUANTILES = (0.01, 0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
+"""Quantile levels of the reported distributions."""
+Z95 = 1.959963984540054
+"""The two-sided 95 % standard normal quantile."""
+
+
+class RobustnessError(ValueError):
+    """Invalid Monte Carlo options (the message names the option and the value)."""
+
+
+@dataclass(frozen=True)
+class RobustnessOptions:
+    """Options of :func:`robustness` (validated on construction)."""
+
+    samples: int = 1000
+    """Number of flights N (>= 1)."""
+    seed: int = 1
+    """Seed of ``numpy.random.default_rng`` (>= 0)."""
+    mismatch: float = 0.2
+    """Relative half-width of the uniform factors on the mass and damping terms, in [0, 1)."""
+    current_sigma: float = 0.2
+    """Standard deviation of the added uniform current, north and east (m/s, >= 0)."""
+    heading_error_deg: float = 5.0
+    """Standard deviation of the initial heading error (degrees, >= 0)."""
+    position_sigma: float = 1.0
+    """Standard deviation of the initial position error per axis (m, >= 0)."""
+    speed_sigma: float = 0.2
+    """Initial surge speed ``|N(0, speed_sigma²)|`` (m/s, >= 0)."""
+    guidance: str = "lookahead"
+    """Guidance law of the flights (``"lookahead"`` or ``"ilos"``)."""
+    batch_size: int = 25
+    """Flights per CasADi ``map`` call and per dask task (>= 1)."""
+    n_paths: int = 200
+    """How many flown trajectories (the first ones) to keep for the fan figure."""
+
+    def __post_init__(self):
+        for name in ("samples", "batch_size"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise RobustnessError(f"{name} = {v!r}: must be an integer >= 1")
+        for name in ("seed", "n_paths"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise RobustnessError(f"{name} = {v!r}: must be an integer >= 0")
+        for name in ("mismatch", "current_sigma", "heading_error_deg", "position_sigma"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise RobustnessError(f"{name} = {v!r}: must be a finite number")
+            if v < 0:
+                raise RobustnessError(f"{name} = {v!r}: must be >= 0")
+        v = self.speed_sigma
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 <= v < math.inf):
+            raise RobustnessError(f"speed_sigma = {v!r}: must be a finite number >= 0")
+        if self.mismatch >= 1:
+            raise RobustnessError(
+                f"mismatch = {self.mismatch!r}: must be < 1 (a factor 1 - mismatch must stay > 0)"
+            )
+        if self.guidance not in ("lookahead", "ilos"):
+            raise RobustnessError(f"guidance = {self.guidance!r}: must be lookahead or ilos")
+
+
+@dataclass(frozen=True)
+class Samples:
+    """The drawn inputs of every flight (arrays over samples)."""
+
+    factors: np.ndarray
+    """``(N, 10)`` factors on :data:`MISMATCH_PARAMETERS`."""
+    position_error: np.ndarray
+    """``(N, 3)`` (m)."""
+    heading_error: np.ndarray
+    """``(N,)`` (rad)."""
+    surge0: np.ndarray
+    """``(N,)`` (m/s)."""
+    current: np.ndarray
+    """``(N, 3)`` added uniform current (m/s, NED; ``u_D = 0``)."""
+
+
+def draw_samples(options: RobustnessOptions) -> Samples:
+    """Every random input of the N flights.
+
+    Sample ``i`` draws from its own stream ``default_rng(SeedSequence(seed).spawn(N)[i])`` in a
+    fixed order (10 mismatch factors, 3 position errors, heading, surge, 2 current components),
+    so its inputs depend on ``(seed, i)`` only: the first 100 samples of a 1 000-sample run are
+    those of a 100-sample run with the same seed.
+    """
+    n, m = options.samples, options.mismatch
+    factors = np.empty((n, len(MISMATCH_PARAMETERS)))
+    position = np.empty((n, 3))
+    heading = np.empty(n)
+    surge = np.empty(n)
+    current = np.zeros((n, 3))
+    for i, child in enumerate(np.random.SeedSequence(options.seed).spawn(n)):
+        rng = np.random.default_rng(child)
+        factors[i] = rng.uniform(1.0 - m, 1.0 + m, len(MISMATCH_PARAMETERS))
+        position[i] = rng.normal(0.0, options.position_sigma, 3)
+        heading[i] = rng.normal(0.0, math.radians(options.heading_error_deg))
+        surge[i] = abs(rng.normal(0.0, options.speed_sigma))
+        current[i, :2] = rng.normal(0.0, options.current_sigma, 2)
+    return Samples(factors, position, heading, surge, current)
+
+
+@dataclass(frozen=True)
+class _Task:
+    start: int
+    waypoints: np.ndarray
+    scenario: object
+    settings: TrackingSettings
+    current: object
+    x0s: np.ndarray
+    plants: tuple
+    offsets: np.ndarray
+    keep_paths: int
+
+
+def _run_task(task: _Task) -> dict:
+    """One batch: returns per-sample arrays and the kept trajectories (a pure function)."""
+    from auvopt.sim.batch import simulate_batch
+
+    r = simulate_batch(
+        task.waypoints,
+        task.scenario,
+        task.settings,
+        task.x0s,
+        list(task.plants),
+        task.offsets,
+        current=task.current,
+    )
+    out = {k: v for k, v in asdict(r).items() if k != "paths"}
+    out["start"] = task.start
+    out["paths"] = r.paths[: task.keep_paths]
+    return out
+
+
+def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion ``k / n`` (Wilson 1927)."""
+    p = k / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z / denom * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _quantiles(values: np.ndarray) -> tuple[dict, dict]:
+    """Quantiles and distribution-free 95 % intervals (binomial order statistics)."""
+    x = np.sort(values[np.isfinite(values)])
+    n = x.size
+    q, ci = {}, {}
+    for level in QUANTILES:
+        key = f"{level:g}"
+        if n == 0:
+            q[key], ci[key] = None, [None, None]
+            continue
+        q[key] = float(np.quantile(x, level))
+        half = Z95 * math.sqrt(n * level * (1 - level))
+        lo = int(max(0, math.floor(n * level - half) - 1))
+        hi = int(min(n - 1, math.ceil(n * level + half)))
+        ci[key] = [float(x[lo]), float(x[hi])]
+    return q, ci
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """Outcome of :func:`robustness`: per-sample rows and the summary (JSON-safe)."""
+
+    summary: dict
+    rows: list[dict]
+    paths: list[np.ndarray] = field(repr=False)
+    waypoints: np.ndarray = field(repr=False)
+    scenario: object = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """The summary and the rows, JSON-safe."""
+        return {**self.summary, "rows": self.rows}
+
+
+def _build_tasks(W, scenario, settings, current, samples, options):
+    x_nom = initial_state(W)
+    tasks = []
+    base = settings.vehicle.to_dict()
+    for start in range(0, options.samples, options.batch_size):
+        idx = range(start, min(start + options.batch_size, options.samples))
+        x0s = np.repeat(x_nom[None], len(idx), axis=0)
+        x0s[:, 0:3] += samples.position_error[idx.start : idx.stop]
+        x0s[:, 4] += samples.heading_error[idx.start : idx.stop]
+        x0s[:, 5] = samples.surge0[idx.start : idx.stop]
+        plants = tuple(
+            AUVParams(
+                **{
+                    **base,
+                    **{
+                        name: base[name] * samples.factors[i, j]
+                        for j, name in enumerate(MISMATCH_PARAMETERS)
+                    },
+                }
+            )
+            for i in idx
+        )
+        keep = max(0, min(len(idx), options.n_paths - start))
+        tasks.append(
+            _Task(
+                start,
+                W,
+                scenario,
+                settings,
+                current,
+                x0s,
+                plants,
+                samples.current[idx.start : idx.stop],
+                keep,
+            )
+        )
+    return tasks
+
+
+def robustness(
+    waypoints,
+    scenario,
+    options: RobustnessOptions | None = None,
+    *,
+    settings: TrackingSettings | None = None,
+    current=None,
+    scheduler=None,
+    n_workers: int = 2,
+    retries: int = 2,
+    progress: bool = False,
+) -> RobustnessResult:
+    """Monte Carlo verification of ``waypoints`` on ``scenario`` (see the module docstring).
+
+    ``options``: :class:`RobustnessOptions`; ``settings``: the nominal tracking settings
+    (``options.guidance`` replaces their guidance); ``current``: the base current (default the
+    scenario's); ``scheduler``: ``None`` (a LocalCluster of ``n_workers`` processes), an address,
+    a ``distributed.Client`` or ``"sync"``; ``progress``: a tqdm bar on stderr (silent when
+    stderr is not a terminal).
+    """
+    from auvopt.sim.batch import prepare_batch
+    from auvopt.sim.simulate import _check_waypoints, _resolve_scenario, resolve_current
+
+    options = options if options is not None else RobustnessOptions()
+    if not isinstance(options, RobustnessOptions):
+        raise RobustnessError(f"options must be RobustnessOptions, got {type(options).__name__}")
+    _check_scheduler(scheduler)
+    settings = settings if settings is not None else TrackingSettings()
+    settings = replace(settings, guidance=options.guidance)
+    W = _check_waypoints(waypoints)
+    scenario = _resolve_scenario(scenario)
+    if scenario is None:
+        raise RobustnessError("robustness needs a scenario (obstacles and space)")
+    field = resolve_current(current, scenario)
+    samples = draw_samples(options)
+    tic = time.perf_counter()
+    prepare_batch(W, settings, field)  # compile (or load) the loop once, before any worker
+    tasks = _build_tasks(W, scenario, settings, field, samples, options)
+    parts = _execute(tasks, scheduler, n_workers, retries, progress, options.samples)
+    wall = time.perf_counter() - tic
+    return _collect(parts, samples, options, W, scenario, settings, field, wall)
+
+
+def _execute(tasks, scheduler, n_workers, retries, progress, total) -> list[dict]:
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc="robust", unit="flight", disable=None if progress else True)
+    parts = []
+    try:
+        if scheduler == SYNC:
+            for t in tasks:
+                parts.append(_run_task(t))
+                bar.update(len(t.plants))
+        else:
+            from distributed import as_completed
+
+            with _ClientFor(scheduler, n_workers) as client:
+                futures = [client.submit(_run_task, t, pure=False, retries=retries) for t in tasks]
+                for fut in as_completed(futures):
+                    part = fut.result()
+                    parts.append(part)
+                    bar.update(len(part["verified"]))
+    finally:
+        bar.close()
+    return sorted(parts, key=lambda p: p["start"])
+
+
+def _collect(parts, samples, options, W, scenario, settings, field, wall) -> RobustnessResult:
+    cat = {
+        k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k not in ("start", "paths")
+    }
+    n = options.samples
+    if cat["verified"].shape[0] != n:
+        raise RuntimeError(f"robustness: {cat['verified'].shape[0]} of {n} flights came back")
+    rows = []
+    for i in range(n):
+        row = {"sample": i}
+        for k in (
+            "verified",
+            "collision",
+            "reached_goal",
+            "diverged",
+            "inside_space",
+        ):
+            row[k] = bool(cat[k][i])
+        for k in (
+            "min_clearance",
+            "cross_track_rms",
+            "cross_track_max",
+            "vertical_max",
+            "time_to_goal",
+        ):
+            v = float(cat[k][i])
+            row[k] = v if math.isfinite(v) else None
+        row["heading_error_deg"] = math.degrees(float(samples.heading_error[i]))
+        row["position_error"] = samples.position_error[i].tolist()
+        row["surge0"] = float(samples.surge0[i])
+        row["current_offset"] = samples.current[i].tolist()
+        row.update(
+            {f"f_{p}": float(samples.factors[i, j]) for j, p in enumerate(MISMATCH_PARAMETERS)}
+        )
+        rows.append(row)
+    k_ver = int(cat["verified"].sum())
+    k_col = int(cat["collision"].sum())
+    cq, cq_ci = _quantiles(cat["min_clearance"])
+    rq, rq_ci = _quantiles(cat["cross_track_rms"])
+    mq, mq_ci = _quantiles(cat["cross_track_max"])
+    summary = {
+        "samples": n,
+        "seed": options.seed,
+        "p_verified": k_ver / n,
+        "p_verified_ci": list(wilson_interval(k_ver, n)),
+        "p_collision": k_col / n,
+        "p_collision_ci": list(wilson_interval(k_col, n)),
+        "p_reached_goal": float(cat["reached_goal"].mean()),
+        "clearance_quantiles": cq,
+        "clearance_quantiles_ci": cq_ci,
+        "cross_track_rms_quantiles": rq,
+        "cross_track_rms_quantiles_ci": rq_ci,
+        "cross_track_max_quantiles": mq,
+        "cross_track_max_quantiles_ci": mq_ci,
+        "options": asdict(options),
+        "scenario": scenario.name,
+        "current": None if field is None else field.describe(),
+        "settings": settings.to_dict(),
+        "waypoints": W.tolist(),
+        "wall_time_s": wall,
+    }
+    paths = [p for part in parts for p in part["paths"]]
+    return RobustnessResult(summary, rows, paths, W, scenario)

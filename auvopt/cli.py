@@ -167,6 +167,14 @@ def cmd_track(args) -> int:
     return EXIT_OK if report.verified else EXIT_INVALID
 
 
+# --- robust ------------------------------------------------------------------------------------
+def cmd_robust(args) -> int:
+    from auvopt.experiments.robustness import cli_robust
+
+    data, scenario, W = _read_plan(args.plan)
+    return cli_robust(args, data, scenario, W)
+
+
 # --- compare -----------------------------------------------------------------------------------
 def cmd_compare(args) -> int:
     from auvopt.experiments.compare_report import write_comparison
@@ -294,6 +302,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="guidance law: the paper's lookahead (default) or integral LOS",
     )
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("robust", help="Monte Carlo robustness of a planned path (issue 13)")
+    p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
+    from auvopt.experiments.robustness import add_arguments
+
+    add_arguments(p, _positive_int, _seed)
+    p.set_defaults(func=cmd_robust)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
     p.add_argument("scenario")

@@ -276,6 +276,7 @@ def robustness(
     n_workers: int = 2,
     retries: int = 2,
     progress: bool = False,
+    on_batch=None,
 ) -> RobustnessResult:
     """Monte Carlo verification of ``waypoints`` on ``scenario`` (see the module docstring).
 
@@ -283,7 +284,8 @@ def robustness(
     (``options.guidance`` replaces their guidance); ``current``: the base current (default the
     scenario's); ``scheduler``: ``None`` (a LocalCluster of ``n_workers`` processes), an address,
     a ``distributed.Client`` or ``"sync"``; ``progress``: a tqdm bar on stderr (silent when
-    stderr is not a terminal).
+    stderr is not a terminal); ``on_batch``: called with the number of flights done after each
+    batch arrives.
     """
     from auvopt.sim.batch import prepare_batch
     from auvopt.sim.simulate import _check_waypoints, _resolve_scenario, resolve_current
@@ -303,30 +305,34 @@ def robustness(
     tic = time.perf_counter()
     prepare_batch(W, settings, field)  # compile (or load) the loop once, before any worker
     tasks = _build_tasks(W, scenario, settings, field, samples, options)
-    parts = _execute(tasks, scheduler, n_workers, retries, progress, options.samples)
+    parts = _execute(tasks, scheduler, n_workers, retries, progress, options.samples, on_batch)
     wall = time.perf_counter() - tic
     return _collect(parts, samples, options, W, scenario, settings, field, wall)
 
 
-def _execute(tasks, scheduler, n_workers, retries, progress, total) -> list[dict]:
+def _execute(tasks, scheduler, n_workers, retries, progress, total, on_batch) -> list[dict]:
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc="robust", unit="flight", disable=None if progress else True)
     parts = []
+
+    def done(part):
+        parts.append(part)
+        bar.update(len(part["verified"]))
+        if on_batch is not None:
+            on_batch(sum(len(p["verified"]) for p in parts))
+
     try:
         if scheduler == SYNC:
             for t in tasks:
-                parts.append(_run_task(t))
-                bar.update(len(t.plants))
+                done(_run_task(t))
         else:
             from distributed import as_completed
 
             with _ClientFor(scheduler, n_workers) as client:
                 futures = [client.submit(_run_task, t, pure=False, retries=retries) for t in tasks]
                 for fut in as_completed(futures):
-                    part = fut.result()
-                    parts.append(part)
-                    bar.update(len(part["verified"]))
+                    done(fut.result())
     finally:
         bar.close()
     return sorted(parts, key=lambda p: p["start"])

@@ -21,6 +21,7 @@ _EXPORTS = {
     "AUVParams": "auvopt.vehicle",
     "AUVPathProblem": "auvopt.planning.problem",
     "Box": "auvopt.planning.scenario",
+    "CurrentField": "auvopt.planning.current",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
     "load_scenario": "auvopt.planning.scenario",
@@ -28,6 +29,8 @@ _EXPORTS = {
     "polish": "auvopt.planning.polish",
     "PolishResult": "auvopt.planning.polish",
     "PSO": "auvopt.algorithms",
+    "robustness": "auvopt.experiments.robustness",
+    "RobustnessOptions": "auvopt.experiments.robustness",
     "Scenario": "auvopt.planning.scenario",
     "ScenarioError": "auvopt.planning.scenario",
     "simulate": "auvopt.sim",
@@ -42,6 +45,7 @@ __all__ = [
     "AUVParams",
     "AUVPathProblem",
     "Box",
+    "CurrentField",
     "Hybrid",
     "ImprovedSPSO",
     "load_scenario",
@@ -49,6 +53,8 @@ __all__ = [
     "polish",
     "PolishResult",
     "PSO",
+    "robustness",
+    "RobustnessOptions",
     "Scenario",
     "ScenarioError",
     "simulate",
@@ -75,6 +81,8 @@ def __dir__():
 
 if TYPE_CHECKING:
     from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+    from auvopt.experiments.robustness import RobustnessOptions, robustness
+    from auvopt.planning.current import CurrentField
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario

@@ -9,8 +9,16 @@ Peers measured in the same run, on the same closed loop (model, guidance, contro
   closed loop, segment switching by terminal events, right-hand side the generated CasADi
   Function called through its buffer interface.
 
-Usage: ``python -m auvopt.benchmarks.simulation [--quick]``; ``run(quick)`` returns the numbers
-as a dict.
+Monte Carlo section (issue 13), measured side by side on the same flights of the space1 plan
+(1 000 samples, 200 with ``--quick``; 20 % mismatch, 0.2 m/s current noise, 5° heading σ):
+
+- ``robust``: :func:`auvopt.experiments.robustness.robustness` — batches of a CasADi ``map``
+  over samples on a 2-worker dask ``LocalCluster`` (cluster start-up included);
+- ``one-by-one``: the same flights (same plants, starts and currents) through
+  :func:`auvopt.simulate`, one call each, in this process.
+
+Usage: ``python -m auvopt.benchmarks.simulation [--quick] [--robust-only]``; ``run(quick)``
+returns the numbers as a dict.
 """
 
 from __future__ import annotations
@@ -154,7 +162,63 @@ def run(quick: bool = False) -> dict:
         ),
         "backend": report.backend,
     }
+    result.update(run_monte_carlo(200 if quick else 1000))
     return result
+
+
+def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
+    """Wall time of ``robustness`` against the same flights one by one through ``simulate``."""
+    from auvopt.experiments.robustness import (
+        RobustnessOptions,
+        _build_tasks,
+        draw_samples,
+        robustness,
+    )
+    from auvopt.sim.batch import prepare_batch
+
+    scenario = auvopt.load_scenario("space1")
+    path = np.array(best_known("space1")["waypoints"])
+    settings = auvopt.TrackingSettings()
+    options = RobustnessOptions(samples=samples, seed=1)
+    prepare_batch(path, settings)  # compile once (cached on disk), outside both timings
+    auvopt.simulate(path, scenario, plant=settings.vehicle)
+    tic = time.perf_counter()
+    res = robustness(path, scenario, options, settings=settings, n_workers=workers)
+    t_robust = time.perf_counter() - tic
+    tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
+    tic = time.perf_counter()
+    verified = []
+    for task in tasks:
+        for x0, plant, off in zip(task.x0s, task.plants, task.offsets, strict=True):
+            r = auvopt.simulate(path, scenario, settings, x0=x0, plant=plant, current=off)
+            verified.append(r.verified)
+    t_single = time.perf_counter() - tic
+    s = res.summary
+    return {
+        "mc_samples": samples,
+        "mc_workers": workers,
+        "mc_robust_s": t_robust,
+        "mc_one_by_one_s": t_single,
+        "mc_speedup": t_single / t_robust,
+        "mc_p_verified": s["p_verified"],
+        "mc_p_verified_ci": s["p_verified_ci"],
+        "mc_p_collision": s["p_collision"],
+        "mc_clearance_q05": s["clearance_quantiles"]["0.05"],
+        "mc_rows_match": [row["verified"] for row in res.rows] == verified,
+    }
+
+
+def format_monte_carlo(r: dict) -> str:
+    """The Monte Carlo numbers of :func:`run_monte_carlo` as two lines."""
+    lo, hi = r["mc_p_verified_ci"]
+    return (
+        f"Monte Carlo, space1 plan, {r['mc_samples']} flights (20 % mismatch, 0.2 m/s current "
+        f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} workers vs "
+        f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x\n"
+        f"  P(verified) {r['mc_p_verified']:.3f} [{lo:.3f}, {hi:.3f}] (95 % Wilson), "
+        f"P(collision) {r['mc_p_collision']:.3f}, clearance 5 % quantile "
+        f"{r['mc_clearance_q05']:.2f} m; same verdicts both ways: {r['mc_rows_match']}"
+    )
 
 
 def format_summary(r: dict) -> str:
@@ -186,6 +250,8 @@ def format_summary(r: dict) -> str:
         f"{r['solve_ivp_time_to_goal_s']:.2f} s, {r['solve_ivp_goal_offset_m']:.3f} m from RK4's"
     )
     lines.append(f"  reached goal: {r['reached_goal']}, verified: {r['verified']}")
+    if "mc_samples" in r:
+        lines.append(format_monte_carlo(r))
     return "\n".join(lines)
 
 
@@ -193,9 +259,14 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     parser.add_argument("--json", help="also write the numbers to this file")
+    parser.add_argument("--robust-only", action="store_true", help="only the Monte Carlo section")
     args = parser.parse_args(argv)
-    r = run(args.quick)
-    print(format_summary(r))
+    if args.robust_only:
+        r = run_monte_carlo(200 if args.quick else 1000)
+        print(format_monte_carlo(r))
+    else:
+        r = run(args.quick)
+        print(format_summary(r))
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=2)

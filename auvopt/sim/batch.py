@@ -28,6 +28,7 @@ from auvopt.sim.simulate import (
     _check_waypoints,
     _first_bad,
     resolve_current,
+    split_current,
 )
 from auvopt.vehicle.model import N_STATES
 
@@ -95,7 +96,7 @@ def _loop_for(W, settings, field):
 def prepare_batch(waypoints, settings: TrackingSettings, current=None) -> None:
     """Build (compile, or load from the disk cache) the batched loop for these inputs now."""
     W = _check_waypoints(waypoints)
-    _lean_horizon(_loop_for(W, settings, current))
+    _lean_horizon(_loop_for(W, settings, split_current(current)[0]))
 
 
 def simulate_batch(
@@ -118,7 +119,8 @@ def simulate_batch(
     W = _check_waypoints(waypoints)
     x0s = np.atleast_2d(np.asarray(x0s, dtype=float))
     n = x0s.shape[0]
-    field = resolve_current(current, scenario)
+    field, base = split_current(resolve_current(current, scenario))
+    current_offsets = np.asarray(current_offsets, dtype=float) + base
     loop = _loop_for(W, settings, field)
     lean = _lean_horizon(loop)
     P_all = np.ascontiguousarray(

@@ -17,6 +17,7 @@ from auvopt.vehicle.model import N_STATES
 __all__ = [
     "WaypointsError",
     "resolve_current",
+    "split_current",
     "initial_state",
     "obstacle_clearance",
     "polyline_offsets",
@@ -174,16 +175,17 @@ def simulate(
     scenario = _resolve_scenario(scenario)
 
     field = resolve_current(current, scenario)
+    built, offset = split_current(field)
     loop = closed_loop(
         settings.vehicle,
         W.shape[0],
         settings.chunk,
         settings.backend,
-        current=field,
+        current=built,
         guidance=settings.guidance,
         runtime_plant=plant is not None,
     )
-    p = loop.parameter_vector(settings, W, plant=plant)
+    p = loop.parameter_vector(settings, W, current_offset=offset, plant=plant)
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
     t_max = settings.t_max_factor * length / settings.u_d
     n_max = math.ceil(t_max / settings.dt - 1e-9)
@@ -227,6 +229,14 @@ def simulate(
     if field is not None:
         report = replace(report, current=field.describe())
     return report
+
+
+def split_current(field):
+    """``(field built into the loop, uniform run-time offset)``: a uniform current is a run-time
+    parameter (one compiled loop serves every uniform current), a gridded one is built in."""
+    if field is not None and field.kind == "uniform":
+        return None, np.asarray(field.values, dtype=float)
+    return field, np.zeros(3)
 
 
 def resolve_current(current, scenario):

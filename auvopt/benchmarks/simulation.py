@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -174,25 +175,28 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
         draw_samples,
         robustness,
     )
-    from auvopt.sim.batch import prepare_batch
 
     scenario = auvopt.load_scenario("space1")
     path = np.array(best_known("space1")["waypoints"])
     settings = auvopt.TrackingSettings()
     options = RobustnessOptions(samples=samples, seed=1)
-    prepare_batch(path, settings)  # compile once (cached on disk), outside both timings
+    # compile both loops once (cached on disk), outside the timings
+    robustness(path, scenario, RobustnessOptions(samples=1), scheduler="sync")
     auvopt.simulate(path, scenario, plant=settings.vehicle)
     tic = time.perf_counter()
     res = robustness(path, scenario, options, settings=settings, n_workers=workers)
     t_robust = time.perf_counter() - tic
+    tic, cpu = time.perf_counter(), time.process_time()
+    res_sync = robustness(path, scenario, options, settings=settings, scheduler="sync")
+    t_sync, cpu_sync = time.perf_counter() - tic, time.process_time() - cpu
     tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     verified = []
     for task in tasks:
         for x0, plant, off in zip(task.x0s, task.plants, task.offsets, strict=True):
             r = auvopt.simulate(path, scenario, settings, x0=x0, plant=plant, current=off)
             verified.append(r.verified)
-    t_single = time.perf_counter() - tic
+    t_single, cpu_single = time.perf_counter() - tic, time.process_time() - cpu
     s = res.summary
     return {
         "mc_samples": samples,
@@ -200,6 +204,12 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
         "mc_robust_s": t_robust,
         "mc_one_by_one_s": t_single,
         "mc_speedup": t_single / t_robust,
+        "mc_sync_s": t_sync,
+        "mc_sync_cpu_s": cpu_sync,
+        "mc_one_by_one_cpu_s": cpu_single,
+        "mc_cpu_ratio_sync": cpu_single / cpu_sync,
+        "mc_sync_rows_match": res_sync.rows == res.rows,
+        "mc_load_average": os.getloadavg()[0],
         "mc_p_verified": s["p_verified"],
         "mc_p_verified_ci": s["p_verified_ci"],
         "mc_p_collision": s["p_collision"],
@@ -214,7 +224,11 @@ def format_monte_carlo(r: dict) -> str:
     return (
         f"Monte Carlo, space1 plan, {r['mc_samples']} flights (20 % mismatch, 0.2 m/s current "
         f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} workers vs "
-        f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x\n"
+        f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x "
+        f"(load average {r['mc_load_average']:.1f} on this machine)\n"
+        f"  in one process (scheduler 'sync'): {r['mc_sync_s']:.1f} s wall, "
+        f"{r['mc_sync_cpu_s']:.1f} s CPU vs {r['mc_one_by_one_cpu_s']:.1f} s CPU one by one -> "
+        f"{r['mc_cpu_ratio_sync']:.1f}x less CPU per flight; same rows: {r['mc_sync_rows_match']}\n"
         f"  P(verified) {r['mc_p_verified']:.3f} [{lo:.3f}, {hi:.3f}] (95 % Wilson), "
         f"P(collision) {r['mc_p_collision']:.3f}, clearance 5 % quantile "
         f"{r['mc_clearance_q05']:.2f} m; same verdicts both ways: {r['mc_rows_match']}"

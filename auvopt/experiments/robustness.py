@@ -163,6 +163,9 @@ class _Task:
     plants: tuple
     offsets: np.ndarray
     keep_paths: int
+    kernel: object = None
+    """The :class:`~auvopt.sim.batch.BatchKernel` made in the client (no graph building on the
+    workers)."""
 
 
 def _run_task(task: _Task) -> dict:
@@ -177,6 +180,7 @@ def _run_task(task: _Task) -> dict:
         list(task.plants),
         task.offsets,
         current=task.current,
+        kernel=task.kernel,
     )
     out = {k: v for k, v in asdict(r).items() if k != "paths"}
     out["start"] = task.start
@@ -227,6 +231,8 @@ class RobustnessResult:
 
 
 def _build_tasks(W, scenario, settings, current, samples, options):
+    from auvopt.sim.batch import prepare_batch
+
     x_nom = initial_state(W)
     tasks = []
     base = settings.vehicle.to_dict()
@@ -249,6 +255,8 @@ def _build_tasks(W, scenario, settings, current, samples, options):
             for i in idx
         )
         keep = max(0, min(len(idx), options.n_paths - start))
+        offsets = samples.current[idx.start : idx.stop]
+        kernel = prepare_batch(W, scenario, settings, plants, offsets, current)
         tasks.append(
             _Task(
                 start,
@@ -258,8 +266,9 @@ def _build_tasks(W, scenario, settings, current, samples, options):
                 current,
                 x0s,
                 plants,
-                samples.current[idx.start : idx.stop],
+                offsets,
                 keep,
+                kernel,
             )
         )
     return tasks
@@ -287,7 +296,6 @@ def robustness(
     stderr is not a terminal); ``on_batch``: called with the number of flights done after each
     batch arrives.
     """
-    from auvopt.sim.batch import prepare_batch
     from auvopt.sim.simulate import _check_waypoints, _resolve_scenario, resolve_current
 
     options = options if options is not None else RobustnessOptions()
@@ -303,7 +311,6 @@ def robustness(
     field = resolve_current(current, scenario)
     samples = draw_samples(options)
     tic = time.perf_counter()
-    prepare_batch(W, settings, field)  # compile (or load) the loop once, before any worker
     tasks = _build_tasks(W, scenario, settings, field, samples, options)
     parts = _execute(tasks, scheduler, n_workers, retries, progress, options.samples, on_batch)
     wall = time.perf_counter() - tic

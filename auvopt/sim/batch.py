@@ -32,7 +32,7 @@ from auvopt.sim.simulate import (
 )
 from auvopt.vehicle.model import N_STATES
 
-__all__ = ["BatchResult", "prepare_batch", "simulate_batch"]
+__all__ = ["BatchKernel", "BatchResult", "prepare_batch", "simulate_batch"]
 
 _lock = threading.Lock()
 _lean: dict[int, tuple] = {}
@@ -93,10 +93,34 @@ def _loop_for(W, settings, field):
     )
 
 
-def prepare_batch(waypoints, settings: TrackingSettings, current=None) -> None:
-    """Build (compile, or load from the disk cache) the batched loop for these inputs now."""
+@dataclass(frozen=True)
+class BatchKernel:
+    """What a worker needs to fly a batch without building any CasADi graph: the compiled
+    state-only horizon (picklable), its chunk, a cache key and the per-sample parameters."""
+
+    horizon: ca.Function
+    chunk: int
+    key: int
+    parameters: np.ndarray
+    """``(n, n_p)`` run-time parameter vectors, one row per sample."""
+
+
+def prepare_batch(
+    waypoints, scenario, settings: TrackingSettings, plants, current_offsets, current=None
+) -> BatchKernel:
+    """Build (compile, or load from the disk cache) the batched loop and the parameters."""
     W = _check_waypoints(waypoints)
-    _lean_horizon(_loop_for(W, settings, split_current(current)[0]))
+    field, base = split_current(resolve_current(current, scenario))
+    offsets = np.asarray(current_offsets, dtype=float).reshape(-1, 3) + base
+    loop = _loop_for(W, settings, field)
+    P = np.ascontiguousarray(
+        [
+            loop.parameter_vector(settings, W, current_offset=offsets[i], plant=plants[i])
+            for i in range(len(plants))
+        ]
+    ).reshape(len(plants), -1)
+    key = hash((settings.vehicle, loop.capacity, loop.chunk, loop.backend, field, loop.guidance))
+    return BatchKernel(_lean_horizon(loop), loop.chunk, key, P)
 
 
 def simulate_batch(
@@ -109,26 +133,22 @@ def simulate_batch(
     *,
     current=None,
     stride: int = 20,
+    kernel: BatchKernel | None = None,
 ) -> BatchResult:
     """Fly ``waypoints`` once per sample (``len(x0s)`` samples) and verify each flight.
 
     ``x0s`` ``(n, 10)`` initial states; ``plants`` ``n`` :class:`~auvopt.vehicle.AUVParams` of
     the simulated vehicles; ``current_offsets`` ``(n, 3)`` uniform currents (m/s, NED) added to
     the field (``current`` or the scenario's).  ``stride``: keep every stride-th position.
+    ``kernel``: the :func:`prepare_batch` of these inputs, when already made (then ``plants``,
+    ``current_offsets`` and ``current`` are not used again).
     """
     W = _check_waypoints(waypoints)
     x0s = np.atleast_2d(np.asarray(x0s, dtype=float))
     n = x0s.shape[0]
-    field, base = split_current(resolve_current(current, scenario))
-    current_offsets = np.asarray(current_offsets, dtype=float) + base
-    loop = _loop_for(W, settings, field)
-    lean = _lean_horizon(loop)
-    P_all = np.ascontiguousarray(
-        [
-            loop.parameter_vector(settings, W, current_offset=current_offsets[i], plant=plants[i])
-            for i in range(n)
-        ]
-    )
+    if kernel is None:
+        kernel = prepare_batch(W, scenario, settings, plants, current_offsets, current)
+    P_all = kernel.parameters
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
     t_max = settings.t_max_factor * length / settings.u_d
     n_max = math.ceil(t_max / settings.dt - 1e-9)
@@ -142,9 +162,9 @@ def simulate_batch(
     runner = None
     while steps < n_max and active.size:
         if runner is None:
-            runner = _MapRunner(lean, active.size, loop.chunk, P_all[active])
+            runner = _MapRunner(kernel, active.size, P_all[active])
         Z = runner.run(z)
-        steps += loop.chunk
+        steps += kernel.chunk
         still = []
         for j, i in enumerate(active):
             history[i].append(Z[j].copy())
@@ -162,11 +182,12 @@ def simulate_batch(
 class _MapRunner:
     """``lean.map(m)`` called through CasADi's buffer interface on ``m`` samples."""
 
-    def __init__(self, lean, m, chunk, P):
+    def __init__(self, kernel, m, P):
+        chunk = kernel.chunk
         with _lock:
-            fun = _maps.get((id(lean), m))
+            fun = _maps.get((kernel.key, m))
             if fun is None:
-                fun = _maps[(id(lean), m)] = lean.map(m, "serial")
+                fun = _maps[(kernel.key, m)] = kernel.horizon.map(m, "serial")
         # CasADi buffers are column-major: a C-ordered (m, rows) array is the (rows, m) matrix
         self._P = np.ascontiguousarray(P)
         self._z = np.zeros((m, N_Z))

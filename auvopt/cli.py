@@ -105,6 +105,8 @@ def cmd_plan(args) -> int:
             else f" (V_O {rep.V_O:.3g}, V_psi {rep.V_psi:.3g}, V_theta {rep.V_theta:.3g})"
         )
     )
+    if rep.time is not None:
+        print(f"  travel time {rep.time:.1f} s at 1.5 m/s through the water (scenario current)")
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
     return EXIT_OK if rep.feasible else EXIT_INVALID
 

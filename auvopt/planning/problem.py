@@ -25,10 +25,13 @@ from pymoo.core.problem import Problem
 
 from auvopt.planning import geometry, kernel
 from auvopt.planning.scenario import Scenario, load_scenario
+from auvopt.planning.travel_time import travel_times
 
 __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
 
 FORMS = ("penalty", "constrained", "multi")
+OBJECTIVES = ("length", "time")
+"""``F1``: path length ratio (SPEC §4) or travel-time ratio in the current (issue 13)."""
 BACKENDS = ("numba", "numpy")
 
 
@@ -58,6 +61,9 @@ class PathReport:
     """V <= 1e-9."""
     clearance: float
     """Smallest distance (m) from the path to an inflated obstacle surface (0 if it enters one)."""
+    time: float | None = None
+    """Travel time (s) at the speed through the water in the scenario's current
+    (:mod:`auvopt.planning.travel_time`); None if a leg cannot be made good."""
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -82,6 +88,15 @@ class AUVPathProblem(Problem):
         Multi form only: add a third objective, minus the clearance (m).
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
+    objective
+        ``"length"`` (default, SPEC §4: ``F1 = L / L_SE``) or ``"time"``: ``F1 = T U / L_SE``,
+        the travel time ``T`` at the speed ``U`` through the water in the scenario's current
+        over the still-water time of the straight line (:mod:`auvopt.planning.travel_time`); a
+        leg that cannot be made good adds its violation ``V_C`` to ``V`` (and to the first
+        constraint, with ``V_O``).
+    speed
+        ``U``, the speed through the water (m/s) of ``objective="time"`` and of ``report``'s
+        ``time``; default 1.5 (SPEC §6's ``u_d``).
 
     The decision vector is ``X = [x1, y1, z1, …, xn, yn, zn]`` (SPEC §3), bounded by the space.
     """
@@ -93,6 +108,8 @@ class AUVPathProblem(Problem):
         weights: tuple[float, float, float] = (1.0, 0.1, 100.0),
         clearance: bool = False,
         backend: str = "numba",
+        objective: str = "length",
+        speed: float = 1.5,
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
@@ -105,6 +122,10 @@ class AUVPathProblem(Problem):
             isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w
         ):
             raise ValueError(f"weights = {weights!r}: must be three finite numbers >= 0")
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective = {objective!r}: unknown (known: {', '.join(OBJECTIVES)})")
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0:
+            raise ValueError(f"speed = {speed!r}: must be a number > 0 (m/s)")
         if clearance and form != "multi":
             raise ValueError("clearance = True: the clearance objective exists in form='multi'")
         self.scenario = scenario
@@ -112,6 +133,8 @@ class AUVPathProblem(Problem):
         self.weights = tuple(float(v) for v in w)
         self.clearance = bool(clearance)
         self.backend = backend
+        self.objective = objective
+        self.speed = float(speed)
         self.n_waypoints = scenario.n_waypoints
         self.start = scenario.start_array
         self.goal = scenario.goal_array
@@ -175,6 +198,13 @@ class AUVPathProblem(Problem):
         F1 = length / self.L_SE
         V_O = inside / self.L_SE
         V = V_O + v_psi + v_theta
+        extra = {}
+        if self.objective == "time":
+            # F1 is the travel time over the still-water time of the straight line
+            T, V_C = travel_times(W, self.scenario.current, self.speed)
+            F1 = T * self.speed / self.L_SE
+            V = V + V_C
+            extra = {"time": T, "V_C": V_C}
         feasible = V <= geometry.FEASIBILITY_TOL
         F3 = np.where(feasible, 0.0, 1.0)
         w1, w2, w3 = self.weights
@@ -191,6 +221,7 @@ class AUVPathProblem(Problem):
             "feasible": feasible,
             "penalty": penalty,
             "weighted": w1 * F1 + w2 * F2,
+            **extra,
         }
 
     def clearances(self, X) -> np.ndarray:
@@ -203,7 +234,7 @@ class AUVPathProblem(Problem):
         if self.form == "penalty":
             out["F"] = t["penalty"][:, None]
             return
-        G = np.column_stack([t["V_O"], t["V_psi"], t["V_theta"]])
+        G = np.column_stack([t["V_O"] + t.get("V_C", 0.0), t["V_psi"], t["V_theta"]])
         # one feasibility tolerance everywhere: within it, pymoo must see a feasible point too
         out["G"] = np.where(t["feasible"][:, None], 0.0, G)
         if self.form == "constrained":
@@ -237,7 +268,12 @@ class AUVPathProblem(Problem):
             V=float(t["V"]),
             feasible=bool(t["feasible"]),
             clearance=float(self.clearances(x[None])[0]),
+            time=self._report_time(x),
         )
+
+    def _report_time(self, x) -> float | None:
+        T, V_C = travel_times(self.decode(x)[None], self.scenario.current, self.speed)
+        return float(T[0]) if V_C[0] == 0 else None
 
     def __repr__(self) -> str:
         return (

@@ -25,6 +25,9 @@ from auvopt.sim.integrator import DONE, N_Z, _compile, closed_loop
 from auvopt.sim.metrics import flight_metrics
 from auvopt.sim.settings import TrackingSettings
 from auvopt.sim.simulate import (
+    MAX_ANGULAR_RATE,
+    MAX_LINEAR_SPEED,
+    MAX_PITCH,
     _check_waypoints,
     _first_bad,
     resolve_current,
@@ -165,14 +168,20 @@ def simulate_batch(
             runner = _MapRunner(kernel, active.size, P_all[active])
         Z = runner.run(z)
         steps += kernel.chunk
-        still = []
         for j, i in enumerate(active):
             history[i].append(Z[j].copy())
-            if Z[j, -1, DONE] < 0.5 and _first_bad(Z[j].T, W[0], reach) is None:
-                still.append(j)
+        # a cheap test on the chunk's last state decides who goes on; the exact end (first
+        # arrival or first bad state) is found afterwards by _evaluate, as in simulate()
+        last = Z[:, -1, :]
+        with np.errstate(invalid="ignore"):
+            going = (last[:, DONE] < 0.5) & np.all(np.isfinite(last[:, :N_STATES]), axis=1)
+            going &= np.all(np.abs(last[:, 5:8]) <= MAX_LINEAR_SPEED, axis=1)
+            going &= np.all(np.abs(last[:, 8:10]) <= MAX_ANGULAR_RATE, axis=1)
+            going &= np.abs(last[:, 3]) <= MAX_PITCH
+        still = np.flatnonzero(going)
         # the finished flights leave the map; the others go on (in a smaller one)
         z = Z[still, -1, :]
-        if len(still) != active.size:
+        if still.size != active.size:
             runner = None
             active = active[still]
     Zs = [np.concatenate(h, axis=0).T for h in history]

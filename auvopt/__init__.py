@@ -23,6 +23,7 @@ _EXPORTS = {
     "Box": "auvopt.planning.scenario",
     "generate_scene": "auvopt.planning.generate",
     "ConstraintHandling": "auvopt.algorithms",
+    "CurrentField": "auvopt.planning.current",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
     "find_routes": "auvopt.planning.roadmap",
@@ -34,6 +35,8 @@ _EXPORTS = {
     "PSO": "auvopt.algorithms",
     "RoadmapSampling": "auvopt.planning.sampling",
     "RoadmapSettings": "auvopt.planning.roadmap",
+    "robustness": "auvopt.experiments.robustness",
+    "RobustnessOptions": "auvopt.experiments.robustness",
     "Scenario": "auvopt.planning.scenario",
     "Seabed": "auvopt.planning.seabed",
     "ScenarioError": "auvopt.planning.scenario",
@@ -67,6 +70,7 @@ __all__ = [
     "Box",
     "generate_scene",
     "ConstraintHandling",
+    "CurrentField",
     "Hybrid",
     "ImprovedSPSO",
     "find_routes",
@@ -78,6 +82,8 @@ __all__ = [
     "PSO",
     "RoadmapSampling",
     "RoadmapSettings",
+    "robustness",
+    "RobustnessOptions",
     "Scenario",
     "Seabed",
     "ScenarioError",
@@ -124,9 +130,11 @@ if TYPE_CHECKING:
     from auvopt.experiments.compare_report import write_comparison
     from auvopt.experiments.figures import tracking_figures
     from auvopt.experiments.plan_figures import convergence_figure, paths_figure
+    from auvopt.experiments.robustness import RobustnessOptions, robustness
     from auvopt.experiments.runner import Budget, CompareResult, PlanResult, compare, plan
     from auvopt.experiments.study import Setting, StudyResult, study
     from auvopt.experiments.tables import markdown_table, summary_rows
+    from auvopt.planning.current import CurrentField
     from auvopt.planning.generate import SceneOptions, generate_scene
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport

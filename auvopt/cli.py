@@ -169,6 +169,8 @@ def cmd_plan(args) -> int:
             f", V_depth {rep.V_depth:.3g}, V_altitude {rep.V_altitude:.3g})"
         )
     )
+    if rep.time is not None:
+        print(f"  travel time {rep.time:.1f} s at 1.5 m/s through the water (scenario current)")
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
     if not rep.feasible:
         print(
@@ -215,7 +217,7 @@ def cmd_track(args) -> int:
     from auvopt.sim import simulate
 
     data, scenario, W = _read_plan(args.plan)
-    report = simulate(W, scenario)
+    report = simulate(W, scenario, guidance=args.guidance)
     out_dir = Path(args.out) if args.out else Path(args.plan).parent
     json_path = Path(args.json) if args.json else out_dir / "track.json"
     with AtomicOutput() as out:
@@ -248,6 +250,14 @@ def cmd_track(args) -> int:
     )
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
     return EXIT_OK if report.verified else EXIT_INVALID
+
+
+# --- robust ------------------------------------------------------------------------------------
+def cmd_robust(args) -> int:
+    from auvopt.experiments.robustness import cli_robust
+
+    data, scenario, W = _read_plan(args.plan)
+    return cli_robust(args, data, scenario, W)
 
 
 # --- compare -----------------------------------------------------------------------------------
@@ -515,7 +525,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write every series at full resolution to the JSON's .npz sidecar",
     )
     _add_no_figures(p)
+    p.add_argument(
+        "--guidance",
+        choices=("lookahead", "ilos"),
+        default="lookahead",
+        help="guidance law: the paper's lookahead (default) or integral LOS",
+    )
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("robust", help="Monte Carlo robustness of a planned path (issue 13)")
+    p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
+    from auvopt.experiments.robustness import add_arguments
+
+    add_arguments(p, _positive_int, _seed)
+    p.set_defaults(func=cmd_robust)
 
     p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
     p.add_argument("scenario")

@@ -29,10 +29,13 @@ from auvopt.planning import broadphase as broadphase_mod
 from auvopt.planning import geometry, hazards, kernel
 from auvopt.planning.encoding import ENCODINGS, AbsoluteEncoding, CorridorEncoding
 from auvopt.planning.scenario import Scenario, load_scenario
+from auvopt.planning.travel_time import travel_times
 
 __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
 
 FORMS = ("penalty", "constrained", "multi")
+OBJECTIVES = ("length", "time")
+"""``F1``: path length ratio (SPEC §4) or travel-time ratio in the current (issue 13)."""
 BACKENDS = ("numba", "numpy")
 BROADPHASES = ("auto", "grid", "none")
 
@@ -68,6 +71,9 @@ class PathReport:
     """Depth violation V_D: length shallower than ``min_depth`` / L_SE (issue 16)."""
     V_altitude: float = 0.0
     """Altitude violation V_A: length closer than ``min_altitude`` to the seabed / L_SE."""
+    time: float | None = None
+    """Travel time (s) at the speed through the water in the scenario's current
+    (:mod:`auvopt.planning.travel_time`); None if a leg cannot be made good."""
 
     @property
     def planned_clearance_inflated(self) -> float:
@@ -117,6 +123,15 @@ class AUVPathProblem(Problem):
         :mod:`auvopt.planning.broadphase`), ``"none"`` (brute force over every obstacle) or
         ``"auto"`` (default: the grid from ``broadphase.BROADPHASE_FROM`` obstacles on).  The
         answers are the same; only the speed differs.
+    objective
+        ``"length"`` (default, SPEC §4: ``F1 = L / L_SE``) or ``"time"``: ``F1 = T U / L_SE``,
+        the travel time ``T`` at the speed ``U`` through the water in the scenario's current
+        over the still-water time of the straight line (:mod:`auvopt.planning.travel_time`); a
+        leg that cannot be made good adds its violation ``V_C`` to ``V`` (and to the first
+        constraint, with ``V_O``).
+    speed
+        ``U``, the speed through the water (m/s) of ``objective="time"`` and of ``report``'s
+        ``time``; default 1.5 (SPEC §6's ``u_d``).
     """
 
     def __init__(
@@ -131,6 +146,8 @@ class AUVPathProblem(Problem):
         corridor_width: float | None = None,
         n_waypoints: int | None = None,
         broadphase: str = "auto",
+        objective: str = "length",
+        speed: float = 1.5,
     ):
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario)
@@ -155,6 +172,10 @@ class AUVPathProblem(Problem):
             raise ValueError(f"encoding = {encoding!r}: unknown (known: {', '.join(ENCODINGS)})")
         if encoding == "absolute" and (reference is not None or corridor_width is not None):
             raise ValueError("reference, corridor_width: only for encoding='corridor'")
+        if objective not in OBJECTIVES:
+            raise ValueError(f"objective = {objective!r}: unknown (known: {', '.join(OBJECTIVES)})")
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not speed > 0:
+            raise ValueError(f"speed = {speed!r}: must be a number > 0 (m/s)")
         if clearance and form != "multi":
             raise ValueError("clearance = True: the clearance objective exists in form='multi'")
         self.scenario = scenario
@@ -162,6 +183,8 @@ class AUVPathProblem(Problem):
         self.weights = tuple(float(v) for v in w)
         self.clearance = bool(clearance)
         self.backend = backend
+        self.objective = objective
+        self.speed = float(speed)
         self.n_waypoints = scenario.n_waypoints
         self.start = scenario.start_array
         self.goal = scenario.goal_array
@@ -253,6 +276,13 @@ class AUVPathProblem(Problem):
             hz = hazards.path_hazards(W, self._hazards, self.backend) / self.L_SE
             V_D, V_A = hz[:, 0], hz[:, 1]
             V = V + V_D + V_A
+        extra = {}
+        if self.objective == "time":
+            # F1 is the travel time over the still-water time of the straight line
+            T, V_C = travel_times(W, self.scenario.current, self.speed)
+            F1 = T * self.speed / self.L_SE
+            V = V + V_C
+            extra = {"time": T, "V_C": V_C}
         feasible = V <= geometry.FEASIBILITY_TOL
         F3 = np.where(feasible, 0.0, 1.0)
         w1, w2, w3 = self.weights
@@ -271,6 +301,7 @@ class AUVPathProblem(Problem):
             "feasible": feasible,
             "penalty": penalty,
             "weighted": w1 * F1 + w2 * F2,
+            **extra,
         }
 
     def segment_inside_length(self, A, B) -> np.ndarray:
@@ -300,7 +331,7 @@ class AUVPathProblem(Problem):
         if self.form == "penalty":
             out["F"] = t["penalty"][:, None]
             return
-        G = np.column_stack([t["V_O"], t["V_psi"], t["V_theta"]])
+        G = np.column_stack([t["V_O"] + t.get("V_C", 0.0), t["V_psi"], t["V_theta"]])
         if self._hazards is not None:
             G = np.column_stack([G, t["V_depth"], t["V_altitude"]])
         # one feasibility tolerance everywhere: within it, pymoo must see a feasible point too
@@ -338,7 +369,12 @@ class AUVPathProblem(Problem):
             clearance=float(self.clearances(x[None])[0]),
             V_depth=float(t["V_depth"]),
             V_altitude=float(t["V_altitude"]),
+            time=self._report_time(x),
         )
+
+    def _report_time(self, x) -> float | None:
+        T, V_C = travel_times(self.decode(x)[None], self.scenario.current, self.speed)
+        return float(T[0]) if V_C[0] == 0 else None
 
     def __repr__(self) -> str:
         return (

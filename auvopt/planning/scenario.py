@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from auvopt.planning.current import CurrentField, parse_current
 from auvopt.planning.seabed import Seabed, check_seabed, parse_seabed_table
 
 __all__ = ["Box", "Scenario", "ScenarioError", "Sphere", "load_scenario", "shipped_scenarios"]
 
-_TOP_KEYS = {"name", "description", "space", "mission", "obstacles", "seabed"}
+_TOP_KEYS = {"name", "description", "space", "mission", "obstacles", "seabed", "current"}
 _SPACE_KEYS = {"lower", "upper"}
 _MISSION_KEYS = {
     "start",
@@ -111,9 +112,13 @@ class Scenario:
     """h_min (m): paths stay at least this far above the seabed (issue 16)."""
     seabed: Seabed | None = None
     """The bathymetry of ``[seabed]``; None: the seabed is the space's floor (issue 16)."""
+    current: CurrentField | None = None
+    """The ocean current of the ``[current]`` table (:mod:`auvopt.planning.current`), or None."""
 
     def __post_init__(self):
         _validate(self)
+        if self.current is not None:
+            self.current.check_covers(self.lower, self.upper, self.source)
         if not self.toml_text:
             object.__setattr__(self, "toml_text", _to_toml(self))
 
@@ -269,7 +274,12 @@ def _from_dict(data: dict, source: str, text: str) -> Scenario:
     if isinstance(waypoints, bool) or not isinstance(waypoints, int):
         raise ScenarioError(source, "mission.waypoints", waypoints, "must be an integer")
 
+    base = None if source.startswith("<") else Path(source).resolve().parent
+    current = parse_current(data.get("current"), source, base)
+    if current is not None and current.kind == "grid":
+        text = ""  # regenerated with the file's absolute path, so the text stands alone
     return Scenario(
+        current=current,
         name=name,
         description=description,
         lower=_vec3(space, "lower", source, "space"),
@@ -482,6 +492,8 @@ def _to_toml(s: Scenario) -> str:
         lines.append(f"upper = {_fmt(b.upper)}")
     if s.seabed is not None:
         lines += s.seabed.to_toml_lines()
+    if s.current is not None:
+        lines += ["[current]" if s.current.kind != "layers" else "", s.current.toml]
     return "\n".join(lines) + "\n"
 
 

@@ -126,6 +126,8 @@ class TrackingReport:
     """Per hazard (``"obstacles"``, ``"surface"``, ``"seabed"``) the
     :class:`~auvopt.sim.margins.MarginCheck` as a dict: margin, clearance, intrusion,
     intrusion_time, tightest_t, tightest_point (empty without a scenario)."""
+    current: str | None = None
+    """The ocean current flown in (one line, see ``CurrentField.describe``); None in still water."""
 
     @property
     def n_samples(self) -> int:

@@ -2,8 +2,9 @@
 
 ``hybrid`` is swarm + polish, ``improved-spso`` the swarm only; :class:`LinePolish` is the polish
 only: Hybrid's budgeted polish of its deterministic straight-line starts
-(:func:`~auvopt.algorithms.hybrid.line_starts`) with no swarm at all.  A new ablation (a roadmap
-stage, issue 12) is one more class here and one line in
+(:func:`~auvopt.algorithms.hybrid.line_starts`) with no swarm and no roadmap at all.  The
+roadmap alone is OMPL's RRT-Connect peer (``ompl-rrtconnect``: the route shortened and converted,
+no swarm, no polish).  A new ablation is one more class here and one line in
 :data:`auvopt.experiments.registry.ALGORITHMS`.
 """
 
@@ -62,6 +63,7 @@ class LinePolish(Hybrid):
             line_starts=0,
             polish_rounds=polish_rounds,
             polish_share=0.5,
+            roadmap=False,
             **kwargs,
         )
         self.starts = starts

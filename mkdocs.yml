@@ -55,3 +55,4 @@ nav:
       - "Comparison: space1": results/space1/table.md
       - "Comparison: space2": results/space2/table.md
       - ImprovedSPSO defaults study: studies/improved_spso_defaults.md
+      - "Convergence study: the paper's claim": studies/convergence.md

@@ -368,6 +368,7 @@ def cmd_view(args) -> int:
     size = Path(args.out).stat().st_size / 1e6
     print(f"{v.scenario.name}: {len(v.plans)} path(s){', a flight' if v.track else ''}")
     print(f"  wrote {args.out} ({size:.1f} MB, opens offline)")
+    return EXIT_OK
 
 
 # --- scenario generate / show -----------------------------------------------------------------

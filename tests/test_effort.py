@@ -65,9 +65,11 @@ def test_hybrid_counts_the_polish_work_within_the_budget(budget):
     # the swarm had half the budget; the polish's NLP work is in the count
     assert algo.inner.termination.n_max_evals == budget - budget // 2
     assert algo.data["global_evals"] <= budget // 2
-    assert algo.evaluator.n_eval == algo.data["global_evals"] + work + 1
-    if budget == 3000:  # 1,500 shared by 4 calls: under one IPOPT iteration (139) a round each
-        assert algo.data["polish"] == [] and res.X.tolist() == algo.data["raw_X"].tolist()
+    assert algo.evaluator.n_eval == (
+        algo.data["global_evals"] + algo.data["ranking_evals"] + work + 1
+    )
+    if budget == 3000:  # 1,500 cannot give every start 6 IPOPT iterations a round: the best one
+        assert len(algo.data["candidates"]) == 1
     else:
         assert work > sum(r.n_evals for r in algo.data["polish"]) > 0
     rep = p.report(res.X)

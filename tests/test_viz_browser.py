@@ -82,7 +82,11 @@ def test_page_loads_without_errors_with_its_traces(page, views, name):
     open_view(page, html)
     names = page.evaluate(TRACE_NAMES)
     assert names == expected_names(files)
-    assert names[:2] == ["space", "spheres"] and "start" in names and "goal" in names
+    scenario = read_view_inputs(files).scenario
+    assert names[0] == "space" and "start" in names and "goal" in names
+    assert ("spheres" in names) == bool(scenario.spheres) and ("boxes" in names) == bool(
+        scenario.boxes
+    )
     n_paths = 1 + (8 if "compare" in name else 0)
     assert sum(n.startswith("smallest clearance: ") for n in names) == n_paths + (name == "forest")
     page.wait_for_timeout(300)
@@ -101,9 +105,13 @@ def test_depth_is_drawn_downward_and_screenshot_not_blank(page, views):
         img = imread(io.BytesIO(page.screenshot()), format="png")[..., :3]
         colours = np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)
         not_white = np.mean(img.min(axis=-1) < 0.9)
-        assert len(colours) > 500 and not_white > 0.05, name
-        grey = np.all(np.abs(img - img.mean(axis=-1, keepdims=True)) < 0.03, axis=-1)
-        assert np.mean(grey & (img.mean(axis=-1) < 0.6)) > 0.002, name  # shaded obstacles
+        assert len(colours) > 500 and not_white > 0.02, name  # thin walls cover little
+        if sc.spheres:  # shaded grey spheres
+            grey = np.all(np.abs(img - img.mean(axis=-1, keepdims=True)) < 0.03, axis=-1)
+            assert np.mean(grey & (img.mean(axis=-1) < 0.6)) > 0.002, name
+        else:  # shaded brown boxes (red well above blue)
+            brown = (img[..., 0] - img[..., 2] > 0.15) & (img.mean(axis=-1) < 0.7)
+            assert np.mean(brown) > 0.002, name
 
 
 def test_hovering_a_waypoint_shows_its_coordinates(page, views):

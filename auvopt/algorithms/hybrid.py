@@ -43,6 +43,10 @@ FIRST_PASS_TOL = 1e-6
 """IPOPT tolerance of the cheap first polish of every start."""
 REFINE_TOL = 1e-8
 """IPOPT tolerance of the refinement of the best first-pass result."""
+MIN_POLISH_ITERATIONS = 6
+"""IPOPT iterations per round a polish call should get at least; a small budget polishes fewer
+starts (the best by exact evaluation) rather than starving all of them."""
+
 ITERATION_COST = 3
 """Worst case assumed, per IPOPT iteration, of objective/constraint evaluations; each iteration
 also costs one gradient and one Hessian (:mod:`auvopt.planning.effort`); the IPOPT iteration
@@ -102,7 +106,8 @@ class Hybrid(Algorithm):
     are the returned path; ``res.algorithm.data`` holds ``raw_X``, ``raw_F`` (the global
     stage's best), ``candidates`` (the starts polished),
     ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept),
-    ``global_evals`` (the global stage's evaluations), ``polish_work`` (the polish calls'
+    ``global_evals`` (the global stage's evaluations), ``ranking_evals`` (the exact evaluations
+    that ranked the polish's starts), ``polish_work`` (the polish calls'
     equivalent evaluations; the final re-evaluation is one more), ``global_time_s`` and
     ``polish_time_s``, ``roadmap_time_s``; ``res.algorithm.routes`` holds the roadmap's routes.
     """
@@ -266,6 +271,7 @@ class Hybrid(Algorithm):
         X = np.array([route_to_x(self.problem, r) for r in self.routes])
         t = self.problem.terms(X)
         self.evaluator.n_eval += len(X)
+        self._ranking_evals += len(X)
         F = self.problem.fitness(X)
         order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])))
         return X[order[: self.route_starts]]
@@ -275,9 +281,10 @@ class Hybrid(Algorithm):
         t0 = time.perf_counter()
         problem = self.problem
         global_evals = int(self.evaluator.n_eval)
+        self._ranking_evals = 0
         cands = self._candidates()
-        starts = np.concatenate(
-            [cands, self._route_starts(), line_starts(problem, self.line_starts)]
+        starts = self._affordable(
+            np.concatenate([cands, self._route_starts(), line_starts(problem, self.line_starts)])
         )
         results = []
         for i, x in enumerate(starts):
@@ -304,6 +311,7 @@ class Hybrid(Algorithm):
             raw_F=float(self.inner.opt.get("F")[0, 0]),
             polish=results,
             global_evals=global_evals,
+            ranking_evals=self._ranking_evals,
             polish_work=int(sum(r.work for r in results)),
             global_time_s=t_global,
             polish_time_s=time.perf_counter() - t0,
@@ -316,6 +324,29 @@ class Hybrid(Algorithm):
                 f"{self.data['polish_time_s']:.2f} s"
             )
         self.n_iter += 1
+
+    def _affordable(self, starts: np.ndarray) -> np.ndarray:
+        """The starts the budget can polish properly, best first.
+
+        With an ``n_evals`` budget, every polish call should get at least
+        :data:`MIN_POLISH_ITERATIONS` IPOPT iterations per round: when the work left cannot give
+        that to every start (and the refinement), the starts are ranked by one exact evaluation
+        each (Deb's rules; counted) and only the best that fit are kept (at least one)."""
+        if self.n_max_evals is None or len(starts) <= 1:
+            return starts
+        n_var = self.problem.n_var
+        per_iter = ITERATION_COST + (n_var + 1) + n_var * (n_var + 1) // 2
+        per_call = MIN_POLISH_ITERATIONS * self.polish_rounds * per_iter
+        left = self.n_max_evals - self.evaluator.n_eval - len(starts)
+        k = max(1, min(len(starts), left // per_call - 1))  # - 1: the refinement
+        if k == len(starts):
+            return starts
+        t = self.problem.terms(starts)
+        self.evaluator.n_eval += len(starts)
+        self._ranking_evals += len(starts)
+        F = self.problem.fitness(starts)
+        order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])), kind="stable")
+        return starts[order[:k]]
 
     def _budgeted_polish(self, x, tol, calls_left):
         """Polish ``x`` within an equal share of the work left among ``calls_left`` calls

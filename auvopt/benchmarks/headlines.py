@@ -70,9 +70,71 @@ def headlines_markdown(r: dict) -> str:
             f"- Feasibility against the budget on {b['scenario']} ({len(b['seeds'])} seeds), "
             f"most feasible runs at each budget — {leads}."
         )
+    lines += _new_sections(r)
     if r.get("quick"):
         lines.append("- (quick mode: small budgets, not for quoting)")
     return "\n".join(lines)
+
+
+def _new_sections(r: dict) -> list[str]:
+    """Headlines of the generated suite, the g-suite, large scenes and the Monte Carlo run (each
+    only when its section ran)."""
+    lines = []
+    g = r.get("generated")
+    if g:
+        rows = sorted(g["rows"], key=lambda row: (-row["feasible"], row["mean_gap_pct"] or 1e9))
+        cells = [
+            f"{row['algorithm']} {row['feasible']}/{row['runs']}"
+            + (f", gap {row['mean_gap_pct']:.2f}%" if row["mean_gap_pct"] is not None else "")
+            + f", best on {row['best_on_scenes']}/{row['n_scenes']} scenes"
+            + f", median {row['median_time_s']:.2f} s"
+            for row in rows
+        ]
+        lines.append(
+            f"- Generated scenes ({g['n_scenes']} scenes x {len(g['seeds'])} seeds, "
+            f"{g['n_evals']:,} evaluations; feasible runs, mean gap to the best path found on "
+            "the scene): " + "; ".join(cells) + "."
+        )
+    c = r.get("constrained")
+    if c:
+        counts = {}
+        for cell in c["problems"].values():
+            for row in cell["rows"]:
+                k = counts.setdefault(row["algorithm"], [0, 0, 0])
+                k[0] += row["feasible"] == row["runs"]
+                k[1] += bool(row["no_worse_than_pso"])
+                k[2] += row["gap_pct"] is not None and abs(row["gap_pct"]) <= 1.0
+        n = len(c["problems"])
+        lines.append(
+            f"- pymoo's constrained g-suite ({n} problems, {len(c['seeds'])} seeds, "
+            f"{c['n_evals']:,} evaluations; problems feasible in every run / no worse than pymoo's "
+            "PSO / within 1 % of the optimum): "
+            + "; ".join(f"{a} {k[0]}/{n}, {k[1]}/{n}, {k[2]}/{n}" for a, k in counts.items())
+            + "."
+        )
+    large = (r.get("growth") or {}).get("large")
+    if large and large.get("rows"):
+        top = large["rows"][-1]
+        ten = next((row for row in large["rows"] if row["obstacles"] == 10_000), None)
+        lines.append(
+            f"- Large scenes: at {top['obstacles']:,} obstacles the broad phase evaluates a path "
+            f"in {top['eval_grid_us']:.0f} µs ({top['eval_brute_us'] / top['eval_grid_us']:.1f}× "
+            "the brute force, identical answers"
+            + (f"; {1e6 / ten['eval_grid_us']:,.0f} paths/s at 10,000" if ten else "")
+            + f"); planning {top['plan_s']:.1f} s, tracking {top['track_s']:.1f} s; fitted "
+            f"exponent of evaluation time per path {large['exponents']['eval_grid_us']:.2f} "
+            f"(brute force {large['exponents']['eval_brute_us']:.2f})."
+        )
+    sim = r.get("simulation") or {}
+    if "mc_p_verified" in sim:
+        lo, hi = sim["mc_p_verified_ci"]
+        lines.append(
+            f"- Monte Carlo robustness of the space1 plan ({sim['mc_samples']:,} flights, 20 % "
+            f"model mismatch, 0.2 m/s current noise): P(verified) {sim['mc_p_verified']:.3f} "
+            f"[{lo:.3f}, {hi:.3f}], {sim['mc_robust_s']:.1f} s on {sim['mc_workers']} workers, "
+            f"{sim['mc_speedup']:.1f}× the same flights one by one."
+        )
+    return lines
 
 
 def write_headlines(path: str | Path, results: dict) -> str:

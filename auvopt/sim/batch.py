@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from auvopt.sim.integrator import DONE, N_Z, _compile, closed_loop
+from auvopt.sim.margins import margins_kept
 from auvopt.sim.metrics import flight_metrics
 from auvopt.sim.settings import TrackingSettings
 from auvopt.sim.simulate import (
@@ -235,7 +236,8 @@ def _evaluate(Zs, W, scenario, settings, n_max, reach, stride) -> BatchResult:
         P = Zi[0:3, : end + 1].T
         m = flight_metrics(P, W, scenario)
         clearance, inside = m["min_clearance"], m["inside_space"]
-        out["verified"][i] = reached and not diverged and clearance > 0 and inside
+        kept = scenario is None or margins_kept(P, scenario, clearance, settings.margin_keep)
+        out["verified"][i] = reached and not diverged and clearance > 0 and inside and kept
         out["reached"][i], out["diverged"][i], out["inside"][i] = reached, diverged, inside
         num["clear"][i] = clearance
         num["ct_rms"][i] = m["cross_track_rms"]

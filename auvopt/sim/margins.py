@@ -20,6 +20,7 @@ __all__ = [
     "HAZARDS",
     "MarginCheck",
     "margin_checks",
+    "margins_kept",
     "obstacle_distances",
     "seabed_clearances",
     "surface_clearances",
@@ -118,6 +119,19 @@ def _check(hazard, margin, clearance, points, dt, min_clearance=None) -> MarginC
         float(np.count_nonzero(clearance < margin)) * dt,
         k * dt,
         tuple(float(v) for v in points[k]),
+    )
+
+
+def margins_kept(points, scenario, obstacle_clearance: float, fraction: float) -> bool:
+    """Whether samples ``points`` ``(N, 3)`` keep ``fraction`` of every margin of ``scenario``
+    (the rule of :meth:`MarginCheck.kept`), given their smallest obstacle clearance (m) — the
+    verdict of :func:`margin_checks` without its per-sample obstacle distances (for batches)."""
+    P = np.asarray(points, dtype=float)
+    return bool(
+        obstacle_clearance > 0.0
+        and obstacle_clearance >= fraction * scenario.safety_margin
+        and surface_clearances(P).min(initial=math.inf) >= fraction * scenario.min_depth
+        and seabed_clearances(P, scenario).min(initial=math.inf) >= fraction * scenario.min_altitude
     )
 
 

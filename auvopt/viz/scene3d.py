@@ -133,6 +133,25 @@ def _obstacle_traces(sc: Scenario, margin: bool) -> list:
     return traces
 
 
+def _seabed_trace(sc: Scenario, n: int = 61):
+    """The ``[seabed]`` as a shaded surface (depth clipped to the space's floor), hover = depth."""
+    lo, hi = sc.lower_array, sc.upper_array
+    x, y = np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    D = np.minimum(sc.seabed.depth_at(X, Y), hi[2])
+    return go.Surface(
+        x=x,
+        y=y,
+        z=D.T,
+        name="seabed",
+        showlegend=True,
+        showscale=False,
+        colorscale=[[0.0, "#e0b07a"], [1.0, "#7a4a1e"]],
+        opacity=0.9,
+        hovertemplate="seabed at (%{x:.0f}, %{y:.0f}) m: depth %{z:.1f} m<extra></extra>",
+    )
+
+
 def _space_trace(sc: Scenario):
     lo, hi = sc.lower_array, sc.upper_array
     corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
@@ -414,6 +433,8 @@ def figure(
     if not isinstance(plans, Mapping):
         plans = {f"path {k + 1}": W for k, W in enumerate(plans)}
     traces = [_space_trace(sc), *_obstacle_traces(sc, margin)]
+    if sc.seabed is not None:
+        traces.append(_seabed_trace(sc))
     s, g = sc.start_array, sc.goal_array
     for name, p, color, symbol in (
         ("start", s, "#00a000", "diamond"),
@@ -443,7 +464,11 @@ def figure(
     lo, hi = sc.lower_array, sc.upper_array
     ext = hi - lo
     ratio = ext / ext.max()
-    heading = title or f"{sc.name}: {sc.n_obstacles} obstacles"
+    n = sc.n_obstacles
+    heading = title or (
+        f"{sc.name}: {n} obstacle{'' if n == 1 else 's'}"
+        + (", seabed from bathymetry" if sc.seabed is not None else "")
+    )
     if robust is not None and _robust_summary(robust):
         heading += f" — {_robust_summary(robust)}"
     fig = go.Figure(data=traces, frames=frames)

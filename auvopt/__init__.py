@@ -1,6 +1,8 @@
 """auvopt: safe, short, smooth 3D AUV path planning as a pymoo plugin, verified by CasADi tracking.
 
-See SPEC §11 for the stable public names re-exported here.  They are imported on first use
+Section pointers ``§N`` in the docstrings are the sections of the formulas and specification page
+of the documentation (``docs/reference/formulas.md``).  See §11 for the stable public names
+re-exported here.  They are imported on first use
 (PEP 562), so that ``import auvopt.cli`` starts fast and a Ctrl-C during start-up is handled by
 the command line like any other.
 """
@@ -46,7 +48,7 @@ _EXPORTS = {
     "SPSO2011": "auvopt.algorithms",
     "TrackingReport": "auvopt.sim",
     "TrackingSettings": "auvopt.sim",
-    # the scriptable experiments API (issue 17)
+    # the scriptable experiments API
     "Budget": "auvopt.experiments.runner",
     "compare": "auvopt.experiments.runner",
     "CompareResult": "auvopt.experiments.runner",

@@ -1,4 +1,4 @@
-"""The ``auvopt`` command line (SPEC §11): plan, track, compare, study, bench, scenario.
+"""The ``auvopt`` command line (§11): plan, track, compare, study, bench, scenario.
 
 Exit status: 0 success; 2 bad input (one line on stderr, no traceback); 3 the run completed but its
 result is not valid (no feasible path; a tracked path not verified); 1 anything else.
@@ -58,7 +58,7 @@ _seed = _int_at_least(0)
 
 PLAN_EVALS = 40_000
 """Default budget of ``auvopt plan`` (equivalent evaluations): the default planner's polish
-counts its NLP work (issue 17), and needs about 20,000 on the shipped scenes."""
+counts its NLP work, and needs about 20,000 on the shipped scenes."""
 
 
 def _progress(total: int, desc: str):
@@ -534,14 +534,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_track)
 
-    p = sub.add_parser("robust", help="Monte Carlo robustness of a planned path (issue 13)")
+    p = sub.add_parser("robust", help="Monte Carlo robustness of a planned path")
     p.add_argument("plan", help="plan JSON written by 'auvopt plan'")
     from auvopt.experiments.robustness import add_arguments
 
     add_arguments(p, _positive_int, _seed)
     p.set_defaults(func=cmd_robust)
 
-    p = sub.add_parser("compare", help="the paper's comparison of planners (SPEC §10)")
+    p = sub.add_parser("compare", help="the paper's comparison of planners")
     p.add_argument("scenario")
     p.add_argument("--runs", type=_positive_int, default=8, help="runs per algorithm (8)")
     p.add_argument(
@@ -593,7 +593,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_study)
 
-    p = sub.add_parser("bench", help="the benchmark suite, ratios against peers (issue 7)")
+    p = sub.add_parser("bench", help="the benchmark suite, ratios against peers")
     p.add_argument("--quick", action="store_true", help="small budgets (about two minutes)")
     p.add_argument("--out", default="out/bench", help="report folder (default out/bench)")
     p.add_argument(

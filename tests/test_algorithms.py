@@ -1,4 +1,4 @@
-"""Tests of the swarm optimisers of SPEC §5 (auvopt.PSO, auvopt.SPSO2011, auvopt.ImprovedSPSO)."""
+"""Tests of the swarm optimisers of §5 (auvopt.PSO, auvopt.SPSO2011, auvopt.ImprovedSPSO)."""
 
 from __future__ import annotations
 
@@ -275,7 +275,7 @@ def test_confine():
 
 
 # ---------------------------------------------------------------------------------------------
-# Schedules (SPEC §5), values computed by hand
+# Schedules (§5), values computed by hand
 # ---------------------------------------------------------------------------------------------
 
 

@@ -1,4 +1,4 @@
-"""The swarm optimisers on the AUV path problem (SPEC §4-5): every form, reproducibility."""
+"""The swarm optimisers on the AUV path problem (§4-5): every form, reproducibility."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def test_improved_spso_reduces_to_spso2011_on_auv_problem(space1, form):
 @pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
 def test_constrained_form_finds_feasible_path(space1, cls):
     # space1 is the easy scenario: SPSO-type swarms find a feasible path in 8/8 runs at 10^4
-    # evaluations (issue 3); 5,000 evaluations suffice for this seed.
+    # evaluations; 5,000 evaluations suffice for this seed.
     problem = AUVPathProblem(space1, form="constrained")
     res = minimize(problem, cls(), ("n_evals", 5000), seed=1)
     assert res.X is not None and res.CV[0] <= FEASIBILITY_TOL

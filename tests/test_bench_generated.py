@@ -1,4 +1,4 @@
-"""The generated-scene benchmark section (issue 12 item 5): its bookkeeping, not its timings."""
+"""The generated-scene benchmark section: its bookkeeping, not its timings."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The constrained-suite benchmark section and the convergence study (issue 15), on tiny budgets."""
+"""The constrained-suite benchmark section and the convergence study, on tiny budgets."""
 
 import numpy as np
 import pytest

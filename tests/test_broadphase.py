@@ -1,4 +1,4 @@
-"""Broad phase (issue 18): the grid gives the brute force's answers, bit for bit.
+"""Broad phase: the grid gives the brute force's answers, bit for bit.
 
 Independent references: the numba brute-force kernel (every obstacle), the numpy reference of
 :mod:`auvopt.planning.geometry`, and dense sampling along the segments.

@@ -1,4 +1,4 @@
-"""Memory stays bounded on a 100,000-obstacle scene (issue 18).
+"""Memory stays bounded on a 100,000-obstacle scene.
 
 Run in a fresh interpreter, measured with ``resource.getrusage`` (peak resident set): the grid
 evaluation of a population, the planned-path clearance and the flown-path clearance of a

@@ -1,4 +1,4 @@
-"""Certification of generated scenes (issue 12 item 5)."""
+"""Certification of generated scenes."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from auvopt.planning.problem import AUVPathProblem
 
 
 def _recheck(cert):
-    """The certificate's path, evaluated afresh by the exact SPEC §4 check."""
+    """The certificate's path, evaluated afresh by the exact §4 check."""
     problem = AUVPathProblem(cert.scenario)
     assert cert.waypoints.shape == (cert.scenario.n_waypoints + 2, 3)
     np.testing.assert_array_equal(cert.waypoints[0], cert.scenario.start)

@@ -1,4 +1,4 @@
-"""The command line in subprocesses (SPEC §11, issue 5)."""
+"""The command line in subprocesses (§11)."""
 
 import json
 import math
@@ -213,7 +213,7 @@ def test_default_planner_path_passes_independent_check_and_tracking(tmp_path, na
     assert inside
     assert turn <= mission.get("max_turn_deg", 60) + 1e-6
     assert pitch <= mission.get("max_pitch_deg", 30) + 1e-6
-    # and the vehicle flies it: goal reached, every margin kept, inside the space (SPEC §9); in a
+    # and the vehicle flies it: goal reached, every margin kept, inside the space (§9); in a
     # current with the integral LOS guidance (the paper's lookahead law keeps a standing offset)
     current = "current" in tomllib.loads(data["scenario_toml"])
     t = auvopt("track", tmp_path / "plan.json", *(["--guidance", "ilos"] if current else []))

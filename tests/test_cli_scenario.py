@@ -1,4 +1,4 @@
-"""``auvopt scenario generate`` and ``auvopt scenario show`` in subprocesses (issue 12 item 5)."""
+"""``auvopt scenario generate`` and ``auvopt scenario show`` in subprocesses."""
 
 from __future__ import annotations
 

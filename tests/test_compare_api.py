@@ -1,4 +1,4 @@
-"""The scriptable comparison API (issue 17): paper settings by name, ablation rows, --param,
+"""The scriptable comparison API: paper settings by name, ablation rows, --param,
 --waypoints and the public names."""
 
 import json
@@ -25,7 +25,7 @@ def test_paper_settings_by_name():
     a = make_algorithm("improved-spso-paper")
     for key, value in SPEC_DEFAULTS.items():
         assert getattr(a.params, key) == value
-    # SPEC §5 by value, independently of SPEC_DEFAULTS
+    # §5 by value, independently of SPEC_DEFAULTS
     assert (a.params.w0, a.params.w_max, a.params.w_min) == (0.6, 0.9, 0.4)
     assert (a.params.c1_max, a.params.c1_min, a.params.c2_min, a.params.c2_max) == (
         1.6, 0.8, 0.8, 1.6)  # fmt: skip

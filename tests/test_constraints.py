@@ -1,4 +1,4 @@
-"""Constraint handling of the swarms (auvopt.algorithms.constraints; issue 15) and the presets."""
+"""Constraint handling of the swarms (auvopt.algorithms.constraints) and the presets."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Ocean currents (issue 13): the [current] table, the CasADi field, the relative-velocity model."""
+"""Ocean currents: the [current] table, the CasADi field, the relative-velocity model."""
 
 from __future__ import annotations
 
@@ -273,7 +273,7 @@ def test_zero_current_gives_still_water_results_exactly():
 
 
 def test_still_water_loop_equals_the_unchanged_model_step_by_step():
-    """The new loop graph (state rows t, y_int, z_int; current terms) against RK4 of SPEC §6's
+    """The new loop graph (state rows t, y_int, z_int; current terms) against RK4 of §6's
     AUVModel.f and the controller κ evaluated in Python — today's closed loop, independently."""
     from auvopt.control import controller_function
 

@@ -1,4 +1,4 @@
-"""One budget for everyone (issue 17): the NLP's work in equivalent evaluations, and every
+"""One budget for everyone: the NLP's work in equivalent evaluations, and every
 planner stops within its evaluation budget."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Runner, tables and atomic output (SPEC §10–11)."""
+"""Runner, tables and atomic output (§10–11)."""
 
 import json
 import math

@@ -1,4 +1,4 @@
-"""Generated scenes (issue 12 item 5) and the shipped wall / swall scenes."""
+"""Generated scenes and the shipped wall / swall scenes."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Exact inside-lengths and angle terms (SPEC §4) against dense sampling and hand-worked cases."""
+"""Exact inside-lengths and angle terms (§4) against dense sampling and hand-worked cases."""
 
 import math
 

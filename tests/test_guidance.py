@@ -1,4 +1,4 @@
-"""Lookahead guidance (SPEC §7) and the Lyapunov controller's exact rate derivatives (SPEC §8)."""
+"""Lookahead guidance (§7) and the Lyapunov controller's exact rate derivatives (§8)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Headlines from one run (issue 17): the README block is written from the same results as the
+"""Headlines from one run: the README block is written from the same results as the
 report, between its markers, and nothing else in the file changes."""
 
 import json

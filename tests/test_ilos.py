@@ -1,4 +1,4 @@
-"""ILOS guidance (issue 13) against the analytic steady state of both laws in a constant current."""
+"""ILOS guidance against the analytic steady state of both laws in a constant current."""
 
 from __future__ import annotations
 

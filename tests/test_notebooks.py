@@ -1,4 +1,4 @@
-"""The notebooks (issue 6) run top to bottom in quick mode; every figure cell yields an image.
+"""The notebooks run top to bottom in quick mode; every figure cell yields an image.
 
 Each notebook is executed with nbclient in a fresh kernel with ``AUVOPT_QUICK=1`` and
 ``MPLBACKEND=Agg``, its outputs going to a temporary folder (``AUVOPT_NOTEBOOK_OUT``).

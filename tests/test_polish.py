@@ -1,4 +1,4 @@
-"""Tests of the CasADi/IPOPT polish and the hybrid planner (issue 8)."""
+"""Tests of the CasADi/IPOPT polish and the hybrid planner."""
 
 from __future__ import annotations
 
@@ -103,7 +103,7 @@ def clear_paths(problems):
 )
 @given(name=st.sampled_from(["space1", "narrow", "forest"]), seed=st.integers(0, 2**31 - 1))
 def test_nlp_constraints_are_conservative(problems, clear_paths, name, seed):
-    """Wherever the NLP's constraints hold, the exact SPEC §4 evaluation finds no violation."""
+    """Wherever the NLP's constraints hold, the exact §4 evaluation finds no violation."""
     p = problems[name]
     rng = np.random.default_rng(seed)
     x = np.clip(clear_paths[name] + rng.normal(0.0, rng.uniform(0.01, 3.0), p.n_var), p.xl, p.xu)
@@ -150,7 +150,7 @@ def test_polish_rejects_bad_input(problems):
 
 def test_hybrid_budget_result_and_seed_reproduce(problems):
     p = problems["space1"]
-    # the budget counts the NLP's work too (issue 17): 20,000 leaves the polish 10,000
+    # the budget counts the NLP's work too: 20,000 leaves the polish 10,000
     a = minimize(p, Hybrid(), ("n_evals", 20000), seed=3)
     b = minimize(p, Hybrid(), ("n_evals", 20000), seed=3)
     np.testing.assert_array_equal(a.X, b.X)
@@ -173,7 +173,7 @@ def test_hybrid_rejects_bad_parameters():
 
 def test_polish_keeps_waypoints_off_the_faces_of_the_space(problems):
     """A path that runs along the seabed (z = 100 m) comes back at least the safety margin
-    (5 m) inside the space, so the tracked vehicle cannot breach it (SPEC §9)."""
+    (5 m) inside the space, so the tracked vehicle cannot breach it (§9)."""
     p = problems["space1"]
     x = line_starts(p, 1)[0].reshape(-1, 3)
     x[:, 2] = 100.0  # on the seabed, under every obstacle but the boxes

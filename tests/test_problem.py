@@ -1,4 +1,4 @@
-"""The pymoo Problem (SPEC §3–4): hand-worked fitness, forms, kernel vs numpy reference."""
+"""The pymoo Problem (§3–4): hand-worked fitness, forms, kernel vs numpy reference."""
 
 import math
 

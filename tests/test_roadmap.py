@@ -1,4 +1,4 @@
-"""The OMPL roadmap stage, RoadmapSampling, the corridor encoding and the OMPL peers (issue 12)."""
+"""The OMPL roadmap stage, RoadmapSampling, the corridor encoding and the OMPL peers."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Monte Carlo robustness (issue 13): reproducible rows, equal to one-by-one simulate() flights,
+"""Monte Carlo robustness: reproducible rows, equal to one-by-one simulate() flights,
 the same on a LocalCluster, an external scheduler and synchronously, no sample lost with a killed
 worker, Wilson intervals, the CLI's JSON and figures, bad options exit 2 with one line."""
 

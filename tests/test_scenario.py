@@ -1,4 +1,4 @@
-"""Scenario loading and validation (SPEC §2)."""
+"""Scenario loading and validation (§2)."""
 
 import math
 import subprocess
@@ -198,7 +198,7 @@ def test_shipped_files_are_package_data():
     root = Path(__file__).resolve().parents[1]
     assert (root / "problems" / "space1.toml").is_file()
     assert all(p.suffix in (".toml", ".nc") for p in (root / "problems").iterdir())
-    # the bathymetry files (issue 16) are package data too
+    # the bathymetry files are package data too
     assert '"auvopt.problems" = ["*.toml", "*.nc"]' in (root / "pyproject.toml").read_text()
 
 

@@ -1,4 +1,4 @@
-"""Closed-loop verification (SPEC §7–9, §11): tracking, Lyapunov decrease, reference integrator,
+"""Closed-loop verification (§7–9, §11): tracking, Lyapunov decrease, reference integrator,
 settings validation, failure reporting and the space1 mission."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Statistics of a planner comparison (issue 17) against hand-worked cases and scipy."""
+"""Statistics of a planner comparison against hand-worked cases and scipy."""
 
 import math
 

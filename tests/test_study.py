@@ -1,4 +1,4 @@
-"""Parameter studies on dask.distributed (SPEC §11, issue 6): local and external clusters give the
+"""Parameter studies on dask.distributed (§11): local and external clusters give the
 rows of a synchronous run, a killed worker costs no row, resume skips finished rows, a bad grid
 fails before any submission, and ``auvopt study`` writes the CSV."""
 

@@ -1,4 +1,4 @@
-"""The compact trajectory format of `auvopt track` (issue 17)."""
+"""The compact trajectory format of `auvopt track`."""
 
 import json
 

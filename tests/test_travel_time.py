@@ -1,4 +1,4 @@
-"""Travel time through a current (issue 13, objective="time"), against hand-worked cases."""
+"""Travel time through a current (objective="time"), against hand-worked cases."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""AUV model (SPEC §6): parameters, CasADi model vs an independent numpy implementation, and the
+"""AUV model (§6): parameters, CasADi model vs an independent numpy implementation, and the
 CasADi-generated RK4 against the adaptive cvodes integrator."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from auvopt.vehicle import ParameterError
 
 
 def numpy_xdot(x, tau, m11, m22, m33, m55, m66, d11, d22, d33, d55, d66, W):
-    """SPEC §6 written out independently (plain math, no CasADi)."""
+    """§6 written out independently (plain math, no CasADi)."""
     _, _, _, th, ps, u, v, w, q, r = x
     tu, tq, tr = tau
     return np.array(

@@ -1,4 +1,4 @@
-"""Swarm optimisers of SPEC §5 as pymoo algorithms: classic PSO, SPSO2011 and ImprovedSPSO."""
+"""Swarm optimisers of §5 as pymoo algorithms: classic PSO, SPSO2011 and ImprovedSPSO."""
 
 from auvopt.algorithms.base import BatchEvaluator
 from auvopt.algorithms.constraints import ConstraintHandling

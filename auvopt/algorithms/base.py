@@ -1,4 +1,4 @@
-"""Common pymoo plumbing of the swarm optimisers (SPEC §5).
+"""Common pymoo plumbing of the swarm optimisers (§5).
 
 :class:`SwarmAlgorithm` is a :class:`pymoo.core.algorithm.Algorithm` that keeps the personal
 bests in ``self.pop`` (so ``res.X``, ``res.F``, ``res.opt`` and pymoo's feasibility handling work),
@@ -114,7 +114,7 @@ class BatchEvaluator(Evaluator):
 
 
 class SwarmAlgorithm(Algorithm):
-    """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (SPEC §5).
+    """Base class: a swarm of ``M`` particles, personal bests in ``self.pop`` (§5).
 
     Subclasses set ``self.params`` (a frozen, validated dataclass with at least ``pop_size`` and
     ``constraints``, a :class:`~auvopt.algorithms.constraints.ConstraintHandling`) before calling
@@ -169,7 +169,7 @@ class SwarmAlgorithm(Algorithm):
 
     def _initialize_infill(self):
         M, D = self.pop_size, self.problem.n_var
-        if self.sampling is None:  # SPEC §5: uniform in the box (bit for bit as before)
+        if self.sampling is None:  # §5: uniform in the box (bit for bit as before)
             X = self.random_state.random((M, D))
         else:
             X = to_unit(self._initial_positions(M), self.xl, self.xu)

@@ -1,11 +1,11 @@
-"""Pure building blocks shared by the swarm optimisers of SPEC §5.
+"""Pure building blocks shared by the swarm optimisers of §5.
 
 Every function here is a pure function of its arguments (random numbers come in through an explicit
 ``random_state``, a :class:`numpy.random.Generator`), vectorised over the swarm: arrays of shape
 ``(M, D)`` hold one row per particle.  The algorithm classes in :mod:`auvopt.algorithms.pso`,
 :mod:`auvopt.algorithms.spso2011` and :mod:`auvopt.algorithms.improved_spso` only orchestrate them.
 
-Positions and velocities of the SPSO family live in the normalised space ``[0, 1]^D`` (SPEC §5);
+Positions and velocities of the SPSO family live in the normalised space ``[0, 1]^D`` (§5);
 :func:`to_unit` and :func:`from_unit` map in and out of the problem bounds.
 """
 
@@ -19,7 +19,7 @@ from pymoo.util.display.single import SingleObjectiveOutput
 
 try:
     from auvopt.planning.geometry import FEASIBILITY_TOL
-except ImportError:  # the planning package is developed in parallel; keep the SPEC §4 value
+except ImportError:  # the planning package is developed in parallel; keep the §4 value
     FEASIBILITY_TOL = 1e-9
 
 __all__ = [
@@ -74,7 +74,7 @@ def check_pymoo_kwargs(name, kwargs):
 
 
 # ---------------------------------------------------------------------------------------------
-# Deb's feasibility rules (SPEC §5)
+# Deb's feasibility rules (§5)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -127,7 +127,7 @@ def from_unit(U, xl, xu):
 def confine(X, V, velocity_factor):
     """Confinement in ``[0, 1]^D``: an outside coordinate is set to the bound, its velocity scaled.
 
-    SPSO2011 uses ``velocity_factor = -0.5`` (SPEC §5); classic PSO uses ``0`` (the velocity
+    SPSO2011 uses ``velocity_factor = -0.5`` (§5); classic PSO uses ``0`` (the velocity
     component is zeroed).  Returns new arrays ``(X, V)``.
     """
     out = (X < 0.0) | (X > 1.0)
@@ -169,7 +169,7 @@ def best_informants_by_rank(links, rank):
 
 
 def centre_of_gravity(X, P, L, is_self, c1, c2):
-    """Centre of gravity of SPEC §5 (one formula for SPSO2011 and ImprovedSPSO).
+    """Centre of gravity of §5 (one formula for SPSO2011 and ImprovedSPSO).
 
     ``G_i = x_i + (c1 (p_i - x_i) + c2 (l_i - x_i)) / 3``, or ``x_i + c1 (p_i - x_i) / 2`` when the
     best informant of i is i itself (``is_self``).  SPSO2011 is the case ``c1 = c2 = c``.
@@ -205,7 +205,7 @@ def velocity_from_sample(X, V, X_sample, w):
 
 
 def pso_velocity(X, V, P, g, w, c1, c2, v_max, random_state):
-    """Classic PSO move (SPEC §5): ``v <- w v + c1 r1 (p - x) + c2 r2 (g - x)``, ``x <- x + v``.
+    """Classic PSO move (§5): ``v <- w v + c1 r1 (p - x) + c2 r2 (g - x)``, ``x <- x + v``.
 
     ``v_max`` bounds every velocity component in absolute value.  Draws ``r1`` then ``r2``, each
     ``(M, D)``.  Returns ``(X_new, V_new)`` (not yet confined).
@@ -228,7 +228,7 @@ def linear_inertia(tau, w_start, w_end):
 
 
 def nonlinear_inertia(tau, w0, w_max, w_min, t_min):
-    """ImprovedSPSO inertia weight (SPEC §5): linear rise ``w0 -> w_max`` until ``t_min``, then a
+    """ImprovedSPSO inertia weight (§5): linear rise ``w0 -> w_max`` until ``t_min``, then a
     quadratic fall to ``w_min`` at tau = 1 (``t_min`` is a fraction of T)."""
     if tau <= t_min:
         return w0 + (w_max - w0) * tau / t_min
@@ -237,17 +237,17 @@ def nonlinear_inertia(tau, w0, w_max, w_min, t_min):
 
 
 def cognitive_factor(tau, c1_max, c1_min, lambda1):
-    """Falling cognitive factor ``c1 = c1_max - (c1_max - c1_min) tau^lambda1`` (SPEC §5)."""
+    """Falling cognitive factor ``c1 = c1_max - (c1_max - c1_min) tau^lambda1`` (§5)."""
     return c1_max - (c1_max - c1_min) * tau**lambda1
 
 
 def social_factor(tau, c2_min, c2_max, lambda2):
-    """Rising social factor ``c2 = c2_min + (c2_max - c2_min) tau^lambda2`` (SPEC §5)."""
+    """Rising social factor ``c2 = c2_min + (c2_max - c2_min) tau^lambda2`` (§5)."""
     return c2_min + (c2_max - c2_min) * tau**lambda2
 
 
 def progress(algorithm, pop_size):
-    """Progress ``tau = t / T`` of the iteration about to be generated (SPEC §5).
+    """Progress ``tau = t / T`` of the iteration about to be generated (§5).
 
     The initial swarm is iteration 0 (pymoo generation 1), so the infill of generation ``n_iter`` is
     iteration ``t = n_iter - 1``.  With an ``n_gen`` termination ``T = n_max_gen``; with ``n_evals``
@@ -278,7 +278,7 @@ def update_counters(k, worse):
 
 
 def threshold_mutation(X, k, k_max, sigma, random_state):
-    """Mutate the particles whose counter exceeds ``k_max`` (SPEC §5).
+    """Mutate the particles whose counter exceeds ``k_max`` (§5).
 
     ``x_i <- x_i + sigma r``, ``r ~ U(-1, 1)^D``, clipped into ``[0, 1]^D``; counters reset to 0.
     Random numbers are drawn only for the mutated rows (none at all when nobody mutates).
@@ -300,7 +300,7 @@ def threshold_mutation(X, k, k_max, sigma, random_state):
 
 
 class SwarmOutput(SingleObjectiveOutput):
-    """pymoo's single-objective display plus the swarm coefficients (SPEC §5).
+    """pymoo's single-objective display plus the swarm coefficients (§5).
 
     Columns: n_gen, n_eval, (cv_min, cv_avg), f_avg, f_min, w, c1, c2 and, when ``mutations`` is
     true, the number of particles mutated in that iteration.

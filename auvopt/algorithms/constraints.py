@@ -1,17 +1,17 @@
-"""Constraint handling of the swarm optimisers (SPEC §5; issue 15).
+"""Constraint handling of the swarm optimisers (§5).
 
 Two comparisons, chosen with the algorithms' ``constraints=`` keyword:
 
 ``"deb"``
     Deb's feasibility rules (Deb 2000): feasible (``CV <= tol``) beats infeasible, two infeasible
-    compare by the total violation ``CV``, two feasible by ``F``.  The comparison of SPEC §5 and
-    the only one before issue 15; ``constraints="deb"`` reproduces those runs bit for bit.
+    compare by the total violation ``CV``, two feasible by ``F``.  The comparison of §5 and
+    the only one before the ε mode existed; ``constraints="deb"`` reproduces those runs bit for bit.
 
 ``"epsilon"``
     The ε-constrained method (Takahama and Sakai 2006, 2010): two points whose violations are both
     at most ``ε`` — or equal — compare by ``F``, otherwise by ``CV``
     (:func:`epsilon_better`).  ``ε`` starts at the violation of the ``theta``-quantile of the
-    initial swarm and falls to 0 along the run's progress ``tau`` (SPEC §5),
+    initial swarm and falls to 0 along the run's progress ``tau`` (§5),
     ``ε(tau) = ε0 (1 - tau / tau_c)^cp`` before ``tau_c`` and 0 after (:func:`epsilon_level`), so
     the swarm first follows the objective through slightly infeasible regions and ends under
     Deb's rules.  The personal bests, informants, global best and mutation trigger all use this

@@ -9,10 +9,10 @@ converted routes to the polish's starts.  Then it runs the inner algorithm
 (:class:`~auvopt.algorithms.ImprovedSPSO` by default) on the evaluation budget minus what the
 polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.polish` on the
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
-ranked by Deb's rules (SPEC §5), on the best ``route_starts`` roadmap routes, and on
+ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, and on
 ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (IPOPT tolerance :data:`FIRST_PASS_TOL`) — then
-refines the best of these by the exact SPEC §4 evaluation (tolerance :data:`REFINE_TOL`) and
+refines the best of these by the exact §4 evaluation (tolerance :data:`REFINE_TOL`) and
 returns it.  The polish is deterministic, so a run is reproducible from its seed.
 """
 
@@ -265,7 +265,7 @@ class Hybrid(Algorithm):
         return np.array(chosen)
 
     def _route_starts(self) -> np.ndarray:
-        """The best ``route_starts`` converted roadmap routes (Deb's rules, exact SPEC §4)."""
+        """The best ``route_starts`` converted roadmap routes (Deb's rules, exact §4)."""
         if not self.routes or self.route_starts == 0:
             return np.empty((0, self.problem.n_var))
         X = np.array([route_to_x(self.problem, r) for r in self.routes])

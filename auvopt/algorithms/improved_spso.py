@@ -1,4 +1,4 @@
-"""ImprovedSPSO: the paper's SPSO2011 variant (SPEC §5).
+"""ImprovedSPSO: the paper's SPSO2011 variant (§5).
 
 SPSO2011 (same move, same code path: :class:`auvopt.algorithms.spso2011.SPSOCore`) with
 
@@ -49,7 +49,7 @@ SPEC_DEFAULTS = {
     "lambda2": 2.0,
     "k_max": 10,
 }
-"""The SPEC §5 values of the parameters whose defaults were re-tuned for issue 3.
+"""The §5 values of the parameters whose defaults were re-tuned.
 
 ``pop_size`` (40), ``K`` (3), ``t_min`` (0.2), ``sigma`` (0.2) and the ``"global"`` trigger keep
 their SPEC values, so ImprovedSPSO with SPSO2011's coefficients and no mutation is still SPSO2011
@@ -62,7 +62,7 @@ space2), then a confirmation on fresh seeds (6000 and up), feasible runs:
 =========================  ===============  ==============  ===========  ===========
 setting                    space2 (256)     space1 (64)     forest (32)  narrow (32)
 =========================  ===============  ==============  ===========  ===========
-SPEC §5                    111/256 (43%)    63/64           2/32         6/32
+§5                         111/256 (43%)    63/64           2/32         6/32
 c2_min 0.1, else SPEC      200/256 (78%)    62/64           1/32         11/32
 re-tuned (these defaults)  231/256 (90%)    64/64           5/32         13/32
 =========================  ===============  ==============  ===========  ===========
@@ -86,9 +86,9 @@ PRESETS = {
 }
 """Named parameter sets of :meth:`ImprovedSPSO.preset` (keywords that differ from the defaults).
 
-``"auv"``: the class defaults, re-tuned for the AUV scenes (issue 3, :data:`SPEC_DEFAULTS`), with
-Deb's rules of SPEC §5 (``constraints="deb"``); a bare ``ImprovedSPSO()`` is this preset.
-``"general"``: for pymoo's constrained problems (issue 15, ``docs/guide/constraints.md``), chosen
+``"auv"``: the class defaults, re-tuned for the AUV scenes (:data:`SPEC_DEFAULTS`), with
+Deb's rules of §5 (``constraints="deb"``); a bare ``ImprovedSPSO()`` is this preset.
+``"general"``: for pymoo's constrained problems (``docs/guide/constraints.md``), chosen
 by measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8).
 """
 
@@ -175,13 +175,13 @@ def _preset_name(params) -> str:
 
 
 class ImprovedSPSO(SPSOCore):
-    """The paper's improved SPSO2011 as a pymoo algorithm (SPEC §5).
+    """The paper's improved SPSO2011 as a pymoo algorithm (§5).
 
     Three parameter sets: a bare ``ImprovedSPSO()`` is ``ImprovedSPSO.preset("auv")`` — the
-    defaults re-tuned for AUV path planning (issue 3), what this library is for and what its
-    planners and command line use — with Deb's rules (SPEC §5) as the constraint handling.
+    defaults re-tuned for AUV path planning, what this library is for and what its
+    planners and command line use — with Deb's rules (§5) as the constraint handling.
     ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
-    comparison; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (SPEC §5).
+    comparison; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).
     ``parameters`` records every value and the derived ``preset`` (``"auv"``, ``"general"``,
     ``"spec"`` or ``"custom"``), so each run's provenance says which one it used.
 
@@ -191,27 +191,27 @@ class ImprovedSPSO(SPSOCore):
     K : number of random informants per particle (default 3).
     w0, w_max, w_min, t_min : inertia schedule — rises linearly from ``w0`` to ``w_max`` over the
         first ``t_min`` of the run (a fraction of T), then falls quadratically to ``w_min`` at
-        the end (defaults 0.47, 0.82, 0.22, 0.2; SPEC §5: 0.6, 0.9, 0.4, 0.2).
+        the end (defaults 0.47, 0.82, 0.22, 0.2; §5: 0.6, 0.9, 0.4, 0.2).
     c1_max, c1_min, lambda1 : cognitive factor ``c1_max - (c1_max - c1_min) tau^lambda1``
-        (defaults 1.57, 0.78, 2.84; SPEC §5: 1.6, 0.8, 2).
+        (defaults 1.57, 0.78, 2.84; §5: 1.6, 0.8, 2).
     c2_min, c2_max, lambda2 : social factor ``c2_min + (c2_max - c2_min) tau^lambda2``
-        (defaults 0, 1.82, 1.83; SPEC §5: 0.8, 1.6, 2).  The defaults were re-tuned for issue 3:
-        :data:`SPEC_DEFAULTS` has the study and the SPEC's values, :meth:`spec_defaults` builds
-        the SPEC's algorithm.
+        (defaults 0, 1.82, 1.83; §5: 0.8, 1.6, 2).  The defaults were re-tuned:
+        :data:`SPEC_DEFAULTS` has the study and the paper's values, :meth:`spec_defaults` builds
+        the paper's algorithm.
     mutation : switch the threshold mutation on (default) or off; off draws no random numbers.
     k_max : counter threshold; a particle mutates when its counter exceeds it (default 7;
-        SPEC §5: 10).
+        §5: 10).
     sigma : mutation amplitude as a fraction of each variable's range (default 0.2).
     mutation_trigger : ``"global"`` (default, the paper) or ``"stagnation"``.
     hypersphere : ``"clerc"`` (default) or ``"uniform"``, as in :class:`SPSO2011`.
-    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` (the ε-constrained
+    constraints : ``"deb"`` (default, Deb's rules of §5), ``"epsilon"`` (the ε-constrained
         method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
         (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
-        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
+        ``(pop_size, n_var)``; default None: uniform in the bounds (§5).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
     """
@@ -271,7 +271,7 @@ class ImprovedSPSO(SPSOCore):
 
     @classmethod
     def spec_defaults(cls, **kwargs):
-        """An ImprovedSPSO with the SPEC §5 defaults (before the issue-3 re-tuning)."""
+        """An ImprovedSPSO with the §5 defaults (before the re-tuning)."""
         return cls(**(SPEC_DEFAULTS | kwargs))
 
     @classmethod

@@ -4,7 +4,7 @@
 in the scenario's box with auvopt's exact validity (:mod:`auvopt.planning.roadmap`) for at most
 ``time_limit`` seconds of wall time, shortens the route it returns and converts it into the
 problem's encoding (:func:`~auvopt.planning.roadmap.route_to_x`), and evaluates that one solution
-by the exact SPEC §4 evaluation like every other planner's result.  No route found: the straight
+by the exact §4 evaluation like every other planner's result.  No route found: the straight
 line is returned (and judged infeasible).  The run takes one generation and one evaluation;
 pymoo terminations other than its own end are ignored.
 
@@ -32,7 +32,7 @@ _ENDLESS = 2**62
 
 
 class OMPLPlanner(Algorithm):
-    """One OMPL planner call, judged by the exact SPEC §4 check.
+    """One OMPL planner call, judged by the exact §4 check.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Classic inertia-weight, global-best PSO (SPEC §5).
+"""Classic inertia-weight, global-best PSO (§5).
 
 ``v <- w v + c1 r1 (p - x) + c2 r2 (g - x)``, ``|v_d| <= 0.2 (ub_d - lb_d)``, ``x <- x + v``;
 ``w`` falls linearly from 0.9 to 0.4 over the run, ``c1 = c2 = 2``; a coordinate leaving the bounds
@@ -22,7 +22,7 @@ __all__ = ["PSO", "PSOParams"]
 
 @dataclass(frozen=True)
 class PSOParams:
-    """Validated parameters of :class:`PSO` (SPEC §5 defaults)."""
+    """Validated parameters of :class:`PSO` (§5 defaults)."""
 
     pop_size: int = 40
     w_start: float = 0.9
@@ -47,7 +47,7 @@ class PSOParams:
 
 
 class PSO(SwarmAlgorithm):
-    """Classic PSO with a linearly decreasing inertia weight and a global-best topology (SPEC §5).
+    """Classic PSO with a linearly decreasing inertia weight and a global-best topology (§5).
 
     Parameters
     ----------
@@ -58,8 +58,8 @@ class PSO(SwarmAlgorithm):
     max_velocity_rate : velocity clamp as a fraction of each variable's range (default 0.2).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
         (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
-        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
-    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` or a
+        ``(pop_size, n_var)``; default None: uniform in the bounds (§5).
+    constraints : ``"deb"`` (default, Deb's rules of §5), ``"epsilon"`` or a
         :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,

@@ -1,4 +1,4 @@
-"""Standard PSO 2011 (Clerc 2011; SPEC §5), and the update path it shares with ImprovedSPSO.
+"""Standard PSO 2011 (Clerc 2011; §5), and the update path it shares with ImprovedSPSO.
 
 Normalised space ``[0, 1]^D``; ``x ~ U(0, 1)``, ``v ~ U(-x, 1 - x)``; adaptive random topology
 (each particle informs itself and K random particles; links redrawn after an iteration without
@@ -36,7 +36,7 @@ HYPERSPHERE_CHOICES = ("clerc", "uniform")
 
 @dataclass(frozen=True)
 class SPSO2011Params:
-    """Validated parameters of :class:`SPSO2011` (SPEC §5 defaults)."""
+    """Validated parameters of :class:`SPSO2011` (§5 defaults)."""
 
     pop_size: int = 40
     K: int = 3
@@ -55,7 +55,7 @@ class SPSO2011Params:
 
 
 class SPSOCore(SwarmAlgorithm):
-    """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, SPEC §5).
+    """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, §5).
 
     ``self.params`` must provide ``pop_size``, ``K`` and ``hypersphere``.
     """
@@ -80,7 +80,7 @@ class SPSOCore(SwarmAlgorithm):
 
 
 class SPSO2011(SPSOCore):
-    """Clerc's Standard PSO 2011 as a pymoo algorithm (SPEC §5).
+    """Clerc's Standard PSO 2011 as a pymoo algorithm (§5).
 
     Parameters
     ----------
@@ -92,8 +92,8 @@ class SPSO2011(SPSOCore):
         uniform in the ball).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
         (e.g. :class:`auvopt.planning.sampling.RoadmapSampling`), a ``Population`` or an array
-        ``(pop_size, n_var)``; default None: uniform in the bounds (SPEC §5).
-    constraints : ``"deb"`` (default, Deb's rules of SPEC §5), ``"epsilon"`` (the ε-constrained
+        ``(pop_size, n_var)``; default None: uniform in the bounds (§5).
+    constraints : ``"deb"`` (default, Deb's rules of §5), ``"epsilon"`` (the ε-constrained
         method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,

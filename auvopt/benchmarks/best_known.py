@@ -1,6 +1,6 @@
 """The best path ever found for each shipped scenario, kept as data (``best_known.json``).
 
-Each entry holds the penalty fitness (SPEC §4), the waypoints (start and goal included) and how
+Each entry holds the penalty fitness (§4), the waypoints (start and goal included) and how
 and when it was obtained.  Benchmarks compare their runs against it (the "gap") and record a run
 that beats it; an entry is re-checked by the exact evaluation before it is stored.
 """

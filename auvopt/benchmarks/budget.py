@@ -23,7 +23,7 @@ from auvopt.planning.scenario import load_scenario
 __all__ = ["budget_figure", "format_table", "run"]
 
 ALGORITHMS = ("improved-spso", "spso2011", "pso", "pymoo-pso", "de")
-"""The planners of the curve: the three swarms of SPEC §5 and the two pymoo peers that find
+"""The planners of the curve: the three swarms of §5 and the two pymoo peers that find
 feasible paths on space2 most (DE) and least (PSO) often at 10,000 evaluations."""
 
 

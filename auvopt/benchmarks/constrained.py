@@ -1,4 +1,4 @@
-"""The swarms as general pymoo optimisers: pymoo's constrained suite (issue 15).
+"""The swarms as general pymoo optimisers: pymoo's constrained suite.
 
 pymoo's g1, g2, g4, g6, g7, g9 and g10 (:func:`pymoo.problems.get_problem`; inequality
 constraints only), 8 seeds, 20,000 evaluations, population 40, every planner side by side with

@@ -1,7 +1,7 @@
-"""Convergence study of the paper's claim that ImprovedSPSO converges faster (issue 15).
+"""Convergence study of the paper's claim that ImprovedSPSO converges faster.
 
-For PSO, SPSO2011 and ImprovedSPSO (each preset and the SPEC §5 values) on space1, space2,
-narrow and forest, on seeds that neither a benchmark (1-12) nor the issue-3 tuning of the AUV
+For PSO, SPSO2011 and ImprovedSPSO (each preset and the §5 values) on space1, space2,
+narrow and forest, on seeds that neither a benchmark (1-12) nor the tuning of the AUV
 preset (1000-7999) used, 9000 and up: the number of evaluations to the first feasible path
 and the best-so-far penalty fitness at 10, 25, 50 and 100% of the budget, with two-sided
 Mann–Whitney U tests of every ImprovedSPSO setting against PSO and against SPSO2011.  Each run
@@ -9,7 +9,7 @@ is :func:`auvopt.experiments.runner.plan` (penalty form, as ``auvopt plan``), so
 what a user gets.
 
 A path is feasible when its penalty fitness is below ``w3`` (100): an infeasible path pays
-``w3 (1 + V)``, a feasible one ``w1 F1 + w2 F2`` (SPEC §4), and under the penalty the first
+``w3 (1 + V)``, a feasible one ``w1 F1 + w2 F2`` (§4), and under the penalty the first
 feasible path evaluated is at once the best so far, so the generation where the best-so-far
 fitness first drops below ``w3`` is the one that evaluated it (resolution: one generation, M
 evaluations).  A run that never finds one counts as ``n_evals + 1`` (ranked last by the test).

@@ -1,4 +1,4 @@
-"""Guidance in a current (issue 13): the paper's lookahead law against ILOS, side by side.
+"""Guidance in a current: the paper's lookahead law against ILOS, side by side.
 
 For every shipped scenario (its best-known path, its own ``[current]`` if it has one) and for
 space1 in a uniform 0.3 m/s cross current (perpendicular to the start → goal line, towards the

@@ -1,10 +1,10 @@
-"""Benchmark of ``AUVPathProblem._evaluate`` (SPEC §4): compiled kernel vs the numpy reference.
+"""Benchmark of ``AUVPathProblem._evaluate`` (§4): compiled kernel vs the numpy reference.
 
 Both peers are measured in the same run on the same populations; every figure is printed as
 paths per second and as the kernel's speed-up over the plain vectorised numpy implementation
 (:mod:`auvopt.planning.geometry`).  Also: how the cost grows with the number of obstacles,
 waypoints and the batch size, and a scene over a 200 x 200 bathymetry grid with min_depth and
-min_altitude (issue 16: the numba hazard kernel against :func:`hazard_lengths_numpy`).
+min_altitude (the numba hazard kernel against :func:`hazard_lengths_numpy`).
 Run ``python -m auvopt.benchmarks.evaluate [--quick]``.
 """
 

@@ -1,4 +1,4 @@
-"""Generated-scene suite (issue 12 item 5): planners on certified scenes none of them was tuned on.
+"""Generated-scene suite: planners on certified scenes none of them was tuned on.
 
 Scene j (j = 0 ... n - 1) is kind ``KINDS[j % 4]`` at difficulty ``DIFFICULTIES[(j // 4) % 3]``
 with scene seed ``SCENE_SEED0 + j`` (9001 ... , used nowhere else: planner runs use seeds 1-8,
@@ -32,7 +32,7 @@ from auvopt.planning.generate import KINDS, SceneOptions
 __all__ = ["ALGORITHMS", "DIFFICULTIES", "SCENE_SEED0", "format_table", "run", "scene_specs"]
 
 ALGORITHMS = ("hybrid", "improved-spso", "spso2011", "pso", "de", "ompl-bitstar")
-"""Default planners of the suite: the default planner, the three swarms of SPEC §5, DE
+"""Default planners of the suite: the default planner, the three swarms of §5, DE
 (pymoo's most often feasible peer on space2) and OMPL's BIT* (1 s of wall time, about the
 hybrid's)."""
 

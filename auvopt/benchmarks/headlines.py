@@ -1,4 +1,4 @@
-"""The README's headline block, written from one benchmark run (issue 17).
+"""The README's headline block, written from one benchmark run.
 
 :func:`headlines_markdown` turns the results of :func:`auvopt.benchmarks.suite.run_suite` (the
 dictionary saved as ``results.json``) into the headline bullets.  The report's "Headline ratios"

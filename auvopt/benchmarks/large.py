@@ -1,4 +1,4 @@
-"""Cost growth on large scenes, 100 → 100,000 obstacles (issue 18): broad phase against brute force.
+"""Cost growth on large scenes, 100 → 100,000 obstacles: broad phase against brute force.
 
 On the random-sphere scenes of :mod:`auvopt.benchmarks.scenes` (2 km x 2 km x 200 m, 8
 waypoints), per obstacle count, measured in one run:

@@ -1,4 +1,4 @@
-"""Quality at equal budget (issue 7): every planner on every shipped scenario over 8+ seeds.
+"""Quality at equal budget: every planner on every shipped scenario over 8+ seeds.
 
 Each run is :func:`auvopt.experiments.runner.plan` (the same code as ``auvopt plan``), so the
 numbers are what a user gets.  Per scenario and algorithm: feasible rate, mean / median / best
@@ -41,7 +41,7 @@ VARIANTS = {
     },
     "de + roadmap sampling": {"algorithm": "de", "sampling": "roadmap"},
 }
-"""Extra rows: a label -> keywords of :func:`~auvopt.experiments.runner.plan` (the SPEC §5
+"""Extra rows: a label -> keywords of :func:`~auvopt.experiments.runner.plan` (the §5
 ImprovedSPSO and the "line+polish" ablation are registry planners, ``improved-spso-paper`` and
 ``line-polish``): the hybrid as it was before the roadmap stage; and the swarm with each of the
 roadmap's parts (roadmap routes in the initial swarm; the corridor encoding along the straight

@@ -1,4 +1,4 @@
-"""Large random-sphere scenes of a given obstacle count (issue 18), for benchmarks and trials.
+"""Large random-sphere scenes of a given obstacle count, for benchmarks and trials.
 
 The scene of the issue's measurements: a 2 km x 2 km x 200 m space, ``n`` spheres of radius
 2–8 m (uniform) at uniform random centres, safety margin 2 m, start (10, 10, 100) and goal
@@ -28,7 +28,7 @@ MARGIN = 2.0
 
 
 def random_sphere_scene(n_obstacles: int, seed: int = 0, n_waypoints: int = 8) -> Scenario:
-    """The issue-18 scene with ``n_obstacles`` random spheres (see the module docstring)."""
+    """The scene with ``n_obstacles`` random spheres (see the module docstring)."""
     if isinstance(n_obstacles, bool) or not isinstance(n_obstacles, int) or n_obstacles < 0:
         raise ValueError(f"n_obstacles = {n_obstacles!r}: must be an integer >= 0")
     rng = np.random.default_rng(seed)

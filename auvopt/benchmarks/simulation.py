@@ -1,4 +1,4 @@
-"""Benchmark of the closed-loop verification (SPEC §9): the space1 mission, ~450 s at dt = 0.05 s.
+"""Benchmark of the closed-loop verification (§9): the space1 mission, ~450 s at dt = 0.05 s.
 
 Peers measured in the same run, on the same closed loop (model, guidance, controller, switching):
 
@@ -9,7 +9,7 @@ Peers measured in the same run, on the same closed loop (model, guidance, contro
   closed loop, segment switching by terminal events, right-hand side the generated CasADi
   Function called through its buffer interface.
 
-Monte Carlo section (issue 13), measured side by side on the same flights of the space1 plan
+Monte Carlo section, measured side by side on the same flights of the space1 plan
 (1 000 samples, 50 with ``--quick``; 20 % mismatch, 0.2 m/s current noise, 5° heading σ):
 
 - ``robust``: :func:`auvopt.experiments.robustness.robustness` — batches of a CasADi ``map``

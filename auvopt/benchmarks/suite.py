@@ -1,4 +1,4 @@
-"""``auvopt bench``: every performance claim of the project in one run (issue 7).
+"""``auvopt bench``: every performance claim of the project in one run.
 
 Sections, each printed as ratios against peers measured in the same run:
 
@@ -153,7 +153,7 @@ def report_markdown(r: dict) -> str:
         "## 1. Quality at equal budget",
         "",
         f"{q['n_evals']} evaluations, population {q['pop_size']}, seeds {q['seeds'][0]}–"
-        f"{q['seeds'][-1]}, penalty fitness of SPEC §4 (lower is better; feasible paths score "
+        f"{q['seeds'][-1]}, penalty fitness of §4 (lower is better; feasible paths score "
         "about 1, infeasible ones over 100). *Gap* is the mean fitness over the best-known "
         "fitness of the scenario (`auvopt/benchmarks/best_known.json`, the best of every "
         "benchmark run so far, raw or polished). *Polished* applies `auvopt.polish` to each "
@@ -175,7 +175,7 @@ def report_markdown(r: dict) -> str:
         "",
         evaluate.format_table([*ev["obstacles"], *ev["waypoints"]]),
         "",
-        "Over a 200 x 200 bathymetry grid with min_depth and min_altitude (issue 16):",
+        "Over a 200 x 200 bathymetry grid with min_depth and min_altitude:",
         "",
         evaluate.format_table(ev.get("seabed", [])),
         "",

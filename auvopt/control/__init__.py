@@ -1,4 +1,4 @@
-"""Lyapunov velocity controller with saturation (SPEC §8)."""
+"""Lyapunov velocity controller with saturation (§8)."""
 
 from auvopt.control.lyapunov import (
     CONTROLLER_PARAMETERS,

@@ -1,7 +1,7 @@
-"""Lyapunov-based velocity controller with actuator saturation (SPEC §8).
+"""Lyapunov-based velocity controller with actuator saturation (§8).
 
 Errors ``e_u = u − u_d``, ``e_q = q − q_d``, ``e_r = r − r_d`` (``q_d``, ``r_d`` from the lookahead
-guidance, SPEC §7).  The model-based law cancels the Coriolis, damping and restoring terms::
+guidance, §7).  The model-based law cancels the Coriolis, damping and restoring terms::
 
     τ_u = m11 (u̇_d − k_u e_u) − (m22 v r − m33 w q − d11 u)
     τ_q = m55 (q̇_d − k_q e_q) − ((m33 − m11) u w − d55 q − ρg∇GM_L sin θ)
@@ -53,7 +53,7 @@ CONTROLLER_PARAMETERS = (
 
 
 def lyapunov_tau(x, u_d, q_d, r_d, q_d_dot, r_d_dot, k_u, k_q, k_r, params: AUVParams):
-    """Unsaturated control ``[τ_u, τ_q, τ_r]`` of SPEC §8 (N, N·m, N·m) as a CasADi vector.
+    """Unsaturated control ``[τ_u, τ_q, τ_r]`` of §8 (N, N·m, N·m) as a CasADi vector.
 
     ``x``: state (10); ``u_d`` (m/s), ``q_d``, ``r_d`` (rad/s) and their time derivatives
     (rad/s²); gains ``k_u``, ``k_q``, ``k_r`` (1/s).
@@ -75,7 +75,7 @@ def saturate(tau, tau_max):
 
 
 def lyapunov_function(e_u, e_q, e_r):
-    """``V = ½ (e_u² + e_q² + e_r²)`` (SPEC §8); numpy or CasADi."""
+    """``V = ½ (e_u² + e_q² + e_r²)`` (§8); numpy or CasADi."""
     return 0.5 * (e_u * e_u + e_q * e_q + e_r * e_r)
 
 

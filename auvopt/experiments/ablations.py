@@ -1,4 +1,4 @@
-"""Ablation planners: the parts of Hybrid on their own, as first-class rows (issue 17).
+"""Ablation planners: the parts of Hybrid on their own, as first-class rows.
 
 ``hybrid`` is swarm + polish, ``improved-spso`` the swarm only; :class:`LinePolish` is the polish
 only: Hybrid's budgeted polish of its deterministic straight-line starts

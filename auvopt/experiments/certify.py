@@ -1,6 +1,6 @@
-"""Certified generated scenes: every scene written is proved solvable (issue 12 item 5).
+"""Certified generated scenes: every scene written is proved solvable.
 
-A scene is *certified* when a path is found that passes the exact SPEC §4 check
+A scene is *certified* when a path is found that passes the exact §4 check
 (:meth:`AUVPathProblem.report` ``.feasible``: no length inside any inflated obstacle, every turn
 within ``max_turn_deg``, every pitch within ``max_pitch_deg``). Two ways, in this order:
 
@@ -100,7 +100,7 @@ class Certificate:
     waypoints: np.ndarray = field(repr=False)
     """``(n + 2, 3)``, start and goal included."""
     report: PathReport
-    """The exact SPEC §4 evaluation of the path (``report.feasible`` is True)."""
+    """The exact §4 evaluation of the path (``report.feasible`` is True)."""
     time_s: float
     """Time spent certifying (s)."""
 

@@ -1,4 +1,4 @@
-"""Writing the outputs of `auvopt compare` (SPEC §10): tables, convergence, paths, tracking."""
+"""Writing the outputs of `auvopt compare` (§10): tables, convergence, paths, tracking."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tracking figures of a closed-loop verification run (the paper's Figures 6 and 7, SPEC §10).
+"""Tracking figures of a closed-loop verification run (the paper's Figures 6 and 7, §10).
 
 Every function takes a :class:`~auvopt.sim.TrackingReport` (and, where obstacles are drawn, an
 optional :class:`~auvopt.planning.scenario.Scenario`) and returns a matplotlib ``Figure`` built
@@ -55,7 +55,7 @@ _TIGHTEST_STYLE = {
 
 
 def _hazards(report, scenario) -> list[str]:
-    """The hazards of the scenario whose tightest pass the figures mark (issue 16)."""
+    """The hazards of the scenario whose tightest pass the figures mark."""
     if scenario is None or not report.margins:
         return []
     out = ["obstacles"] if scenario.n_obstacles else []

@@ -1,4 +1,4 @@
-"""The planners the command line and the experiments know by name (SPEC §10–11).
+"""The planners the command line and the experiments know by name (§10–11).
 
 ``make_algorithm(name, pop_size=40, **params)`` builds a fresh pymoo ``Algorithm``; ``params`` are
 the algorithm's own keywords, checked against its signature so a typo is an error, not a silently
@@ -52,10 +52,10 @@ population; OMPL's planners ignore it and run for their ``time_limit``, default 
 
 DEFAULTS = {
     "hybrid": "auvopt's: OMPL roadmap routes, improved-spso's re-tuned defaults, then the polish",
-    "improved-spso": "re-tuned for issue 3 (ImprovedSPSOParams; SPEC values in SPEC_DEFAULTS)",
-    "improved-spso-paper": "the paper's, SPEC §5 (ImprovedSPSO.spec_defaults())",
-    "spso2011": "the paper's, SPEC §5 (Clerc's SPSO2011: w = 1/(2 ln 2), c = 0.5 + ln 2, K = 3)",
-    "pso": "the paper's, SPEC §5 (w 0.9 -> 0.4, c1 = c2 = 2, |v| <= 0.2 range)",
+    "improved-spso": "re-tuned (ImprovedSPSOParams; SPEC values in SPEC_DEFAULTS)",
+    "improved-spso-paper": "the paper's, §5 (ImprovedSPSO.spec_defaults())",
+    "spso2011": "the paper's, §5 (Clerc's SPSO2011: w = 1/(2 ln 2), c = 0.5 + ln 2, K = 3)",
+    "pso": "the paper's, §5 (w 0.9 -> 0.4, c1 = c2 = 2, |v| <= 0.2 range)",
     "pymoo-pso": "pymoo 0.6's",
     "ga": "pymoo 0.6's",
     "de": "pymoo 0.6's",
@@ -94,7 +94,7 @@ COMPARE_ALGORITHMS = (
     *(n for n in ABLATIONS.values() if n not in ("hybrid", *PAPER_ALGORITHMS, *OMPL_ALGORITHMS)),
 )
 """What ``auvopt compare`` runs by default: the paper's set, ImprovedSPSO with the paper's own
-(SPEC §5) settings beside the re-tuned one, OMPL's planners, auvopt's default planner and the
+(§5) settings beside the re-tuned one, OMPL's planners, auvopt's default planner and the
 ablation rows."""
 
 _PYMOO_KEYS = {"pop_size"}

@@ -1,4 +1,4 @@
-"""Figures of a Monte Carlo robustness run (issue 13): the fan of flights and the clearances."""
+"""Figures of a Monte Carlo robustness run: the fan of flights and the clearances."""
 
 from __future__ import annotations
 

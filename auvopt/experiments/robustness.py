@@ -1,13 +1,13 @@
-"""Monte Carlo robustness of a planned path (issue 13): ``auvopt.robustness`` and ``auvopt robust``.
+"""Monte Carlo robustness of a planned path: ``auvopt.robustness`` and ``auvopt robust``.
 
 ``N`` closed-loop flights of the same planned path, each with
 
 - **model mismatch**: every mass/added-mass term ``m11 … m66`` and every damping term
   ``d11 … d66`` of the *simulated* vehicle multiplied by an independent factor
-  ``U(1 − mismatch, 1 + mismatch)`` (the controller keeps the nominal model, SPEC §8);
+  ``U(1 − mismatch, 1 + mismatch)`` (the controller keeps the nominal model, §8);
 - **initial pose and speed errors**: position ``N(0, position_sigma²)`` per axis (m), heading
   ``N(0, heading_error²)`` (degrees in the options), surge ``|N(0, speed_sigma²)|`` (m/s) instead
-  of SPEC §6's ``u = 0``;
+  of §6's ``u = 0``;
 - **current perturbation**: a uniform horizontal current ``N(0, current_sigma²)`` per component
   (m/s, north and east) added to the scenario's own ``[current]`` (or to still water).
 

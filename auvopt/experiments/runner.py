@@ -1,7 +1,7 @@
-"""Planning runs and the paper's comparison (SPEC §10–11).
+"""Planning runs and the paper's comparison (§10–11).
 
 :func:`plan` runs one seeded planner on one scenario and returns a :class:`PlanResult`, whose
-:meth:`~PlanResult.to_dict` is the ``auvopt plan`` JSON (schema of SPEC §11).  :func:`compare` runs
+:meth:`~PlanResult.to_dict` is the ``auvopt plan`` JSON (schema of §11).  :func:`compare` runs
 several planners over R seeded runs (run r uses seed S + r), each run independent so any row can be
 re-run alone with :func:`plan`.
 """
@@ -41,7 +41,7 @@ from auvopt.planning.scenario import Scenario, load_scenario
 __all__ = ["SAMPLINGS", "SCHEMA", "CompareResult", "PlanResult", "Budget", "compare", "plan"]
 
 SAMPLINGS = ("uniform", "roadmap")
-"""Initial populations :func:`plan` offers: pymoo's/SPEC §5's uniform one, or roadmap routes."""
+"""Initial populations :func:`plan` offers: pymoo's/§5's uniform one, or roadmap routes."""
 
 SCHEMA = 1
 """Version of the plan JSON layout."""
@@ -76,7 +76,7 @@ class Budget:
 
 @dataclass(frozen=True)
 class PlanResult:
-    """The outcome of one planning run (SPEC §11 ``auvopt plan`` JSON)."""
+    """The outcome of one planning run (§11 ``auvopt plan`` JSON)."""
 
     scenario: Scenario
     algorithm: str
@@ -168,7 +168,7 @@ def plan(
     n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
-    """Plan a path for ``scenario`` with the planner called ``algorithm`` (SPEC §11).
+    """Plan a path for ``scenario`` with the planner called ``algorithm`` (§11).
 
     The penalty form of the problem is optimised, in the decision-vector ``encoding``
     (``"absolute"``, ``"corridor"`` along the straight line, or ``"corridor-roadmap"`` along the
@@ -268,10 +268,10 @@ def compare(
     n_waypoints: int | None = None,
     on_generation: Callable[[int], None] | None = None,
 ) -> CompareResult:
-    """The paper's experiment (SPEC §10): every algorithm, ``runs`` runs, run r with seed S + r.
+    """The paper's experiment (§10): every algorithm, ``runs`` runs, run r with seed S + r.
 
     ``polish_results``: also polish every run's result (:func:`auvopt.polish`), so that the raw and
-    polished results stand side by side (the gain of the polish and of the swarm, issue 8).
+    polished results stand side by side (the gain of the polish and of the swarm).
     ``params[name]``: keywords of algorithm ``name``; ``n_waypoints`` as in :func:`plan`.
     """
     if not isinstance(scenario, Scenario):

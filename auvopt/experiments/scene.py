@@ -24,7 +24,7 @@ __all__ = [
 
 SMALL_SCENE = 200
 """Scenes with at most this many obstacles are drawn exactly as always (one surface or patch per
-obstacle, 24 x 12 sphere mesh).  Larger ones use the level of detail below (issue 18)."""
+obstacle, 24 x 12 sphere mesh).  Larger ones use the level of detail below."""
 
 MAX_SURFACES_3D = 300
 """Large scenes, 3D: at most this many obstacles as (coarse, 10 x 6) surfaces in one merged

@@ -1,4 +1,4 @@
-"""The statistics of a planner comparison, as a referee expects them (issue 17).
+"""The statistics of a planner comparison, as a referee expects them.
 
 Each algorithm is compared with one reference (ImprovedSPSO by default) over its R seeded runs:
 

@@ -1,4 +1,4 @@
-"""Parameter studies on dask.distributed: settings × scenarios × seeds, a CSV row a run (SPEC §11).
+"""Parameter studies on dask.distributed: settings × scenarios × seeds, a CSV row a run (§11).
 
 A study is a list of :class:`Setting` (an algorithm and its keywords; :func:`grid_settings` builds
 the Cartesian product of a grid) run on one or more scenarios, ``runs`` times each: run r of a
@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 SEED_BASE = 1000
-"""Run r of a setting uses seed ``SEED_BASE + r`` (SPEC §11)."""
+"""Run r of a setting uses seed ``SEED_BASE + r`` (§11)."""
 
 RESULT_COLUMNS = (
     "seed",
@@ -132,7 +132,7 @@ def grid_settings(algorithm: str, grid: Mapping[str, Sequence]) -> list[Setting]
 
 
 def _check_setting(setting: Setting, pop_size: int) -> None:
-    """Build the setting's algorithm once, so its own validation runs (SPEC §5 ranges)."""
+    """Build the setting's algorithm once, so its own validation runs (§5 ranges)."""
     known = algorithm_keywords(setting.algorithm)  # unknown algorithm -> UnknownAlgorithm
     params = dict(setting.params)
     for key, value in params.items():
@@ -166,7 +166,7 @@ class StudyTask:
 
 
 def run_task(task: StudyTask) -> dict:
-    """Plan once (the penalty form, SPEC §4) and return the run's result columns."""
+    """Plan once (the penalty form, §4) and return the run's result columns."""
     params = dict(task.setting.params)
     pop = params.pop("pop_size", task.pop_size)
     result = plan(
@@ -354,7 +354,7 @@ def study(
     progress: bool = True,
     on_row: Callable[[dict], None] | None = None,
 ) -> StudyResult:
-    """Run every setting on every scenario ``runs`` times into the CSV ``out`` (SPEC §11).
+    """Run every setting on every scenario ``runs`` times into the CSV ``out`` (§11).
 
     ``scheduler``: ``None`` starts an in-process ``LocalCluster`` of ``n_workers`` processes (one
     thread each) for this study; a string is the address of an existing scheduler

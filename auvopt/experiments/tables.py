@@ -1,4 +1,4 @@
-"""The paper's Table 2 (SPEC §10), with the statistics a referee expects (issue 17).
+"""The paper's Table 2 (§10), with the statistics a referee expects.
 
 Per algorithm over R runs: the feasible rate with its Wilson 95 % interval, path lengths and
 fitness among the feasible runs, fitness over all runs, planning time and work (equivalent

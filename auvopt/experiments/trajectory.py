@@ -1,4 +1,4 @@
-"""A compact trajectory format for ``auvopt track`` (issue 17).
+"""A compact trajectory format for ``auvopt track``.
 
 A 445 s flight sampled every 0.05 s is about 9,000 samples of 40-odd numbers; written as JSON in
 full it took 7.9 MB.  :func:`track_json` keeps every scalar of the

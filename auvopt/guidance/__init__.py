@@ -1,4 +1,4 @@
-"""3D lookahead guidance (SPEC §7, the paper's Algorithm 1)."""
+"""3D lookahead guidance (§7, the paper's Algorithm 1)."""
 
 from auvopt.guidance.lookahead import (
     desired_rates,

@@ -1,8 +1,8 @@
-"""Integral line-of-sight (ILOS) guidance, horizontal and vertical (issue 13).
+"""Integral line-of-sight (ILOS) guidance, horizontal and vertical.
 
 Børhaug, Pavlov and Pettersen (2008), "Integral LOS control for path following of underactuated
 marine surface vessels in the presence of constant ocean currents", IEEE CDC; Fossen (2011),
-*Handbook of Marine Craft Hydrodynamics and Motion Control*, §10.4.  In the path frame of SPEC §7
+*Handbook of Marine Craft Hydrodynamics and Motion Control*, §10.4.  In the path frame of §7
 (``y_e > 0`` right of the path, ``z_e > 0`` below it)::
 
     ψ_d = α_k + atan(−(y_e + σ_h y_int) / Δ_h),    ẏ_int = Δ_h y_e / ((y_e + σ_h y_int)² + Δ_h²)
@@ -17,7 +17,7 @@ current does not change when the path turns, and the crab correction built up on
 close to the one the next needs (on space1 in a 0.3 m/s cross current, resetting them at every
 switch doubles the cross-track RMS).
 
-Why it is needed — the standing offset of the lookahead law (SPEC §7, §8).  On a straight,
+Why it is needed — the standing offset of the lookahead law (§7, §8).  On a straight,
 level segment (``α = β = 0`` without loss of generality) in a constant current with the cross
 component ``V_c`` (m/s, positive to the right of the path) and the speed through the water
 ``U = u_d``, a steady state has ``r = 0``; the sway dynamics ``m22 v̇_r = −m11 u_r r − d22 v_r``

@@ -1,11 +1,11 @@
-"""3D lookahead guidance: the paper's Algorithm 1 (SPEC §7).
+"""3D lookahead guidance: the paper's Algorithm 1 (§7).
 
 Every function is a pure function of explicit arguments and works on numpy scalars/arrays and
 on CasADi ``SX``/``MX``/``DM`` expressions alike (the operations are taken from CasADi as soon as
 one argument is a CasADi type), so the same code gives numbers and builds the symbolic closed
 loop.
 
-Frames and sign convention (NED, z down, SPEC §1).  For the active segment ``P_k -> P_(k+1)``
+Frames and sign convention (NED, z down, §1).  For the active segment ``P_k -> P_(k+1)``
 with azimuth ``α_k = atan2(Δy, Δx)`` and elevation ``β_k = atan2(−Δz, √(Δx² + Δy²))`` (positive
 when the segment climbs), the path frame is the NED frame rotated by ``R_z(α_k)`` then
 ``R_y(β_k)`` (standard right-handed rotations)::
@@ -77,7 +77,7 @@ def wrap(a):
 
 
 def segment_angles(P0, P1):
-    """Azimuth ``α_k`` and elevation ``β_k`` (rad) of the segment ``P0 -> P1`` (SPEC §7).
+    """Azimuth ``α_k`` and elevation ``β_k`` (rad) of the segment ``P0 -> P1`` (§7).
 
     ``P0``, ``P1``: 3-vectors (m, NED).  ``β_k > 0`` for a climbing segment (z decreasing).
     """
@@ -132,7 +132,7 @@ def desired_rates(psi, theta, psi_d, theta_d, k_psi, k_theta):
 
 
 def should_switch(x_e, segment_length, dist_to_next, R_acc, is_last):
-    """Switching rule of SPEC §7: leave segment k (or, on the last one, declare the goal reached).
+    """Switching rule of §7: leave segment k (or, on the last one, declare the goal reached).
 
     Switch when ``x_e ≥ ‖P_(k+1) − P_k‖ − R_acc`` or ``‖p − P_(k+1)‖ ≤ R_acc``; on the last
     segment only the second test counts.  ``is_last`` may be a bool or a CasADi expression;

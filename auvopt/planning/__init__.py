@@ -1,1 +1,1 @@
-"""Planning: scenarios (SPEC §2), path geometry (§3–4) and the pymoo Problem."""
+"""Planning: scenarios (§2), path geometry (§3–4) and the pymoo Problem."""

@@ -1,4 +1,4 @@
-"""Broad phase for large scenes: a uniform grid over the obstacles (SPEC §4, issue 18).
+"""Broad phase for large scenes: a uniform grid over the obstacles (§4).
 
 Every obstacle (sphere or axis-aligned box, given already inflated) is binned by its
 axis-aligned bounding box (AABB) into the cells of one uniform grid, stored in compressed
@@ -210,7 +210,7 @@ class ObstacleGrid:
     def segment_inside_length(self, A, B) -> np.ndarray:
         """Length (m) of each segment ``A[i] -> B[i]`` inside the obstacles, ``(N,)``.
 
-        ``A``, ``B``: ``(N, 3)``.  The sum over obstacles of SPEC §4's exact inside length, as the
+        ``A``, ``B``: ``(N, 3)``.  The sum over obstacles of §4's exact inside length, as the
         brute force (:func:`auvopt.planning.geometry.sphere_inside_length` + ``box_inside_length``).
         """
         A = np.ascontiguousarray(A, dtype=np.float64)

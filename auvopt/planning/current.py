@@ -1,4 +1,4 @@
-"""Ocean currents of a scenario: the ``[current]`` table and its validated field (issue 13).
+"""Ocean currents of a scenario: the ``[current]`` table and its validated field.
 
 A current is the water's velocity ``v_c = [u_N, u_E, u_D]`` (m/s, NED, z down) as a function
 of position ``p = [x, y, z]`` (m, NED; ``x`` north, ``y`` east, ``z`` depth) and time ``t`` (s

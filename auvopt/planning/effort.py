@@ -1,6 +1,6 @@
-"""One currency for every planner's work: equivalent exact evaluations (issue 17).
+"""One currency for every planner's work: equivalent exact evaluations.
 
-A swarm pays one exact SPEC §4 evaluation per path it looks at.  The CasADi/IPOPT polish
+A swarm pays one exact §4 evaluation per path it looks at.  The CasADi/IPOPT polish
 (:mod:`auvopt.planning.polish`) also evaluates its smooth NLP's objective and constraints and
 their derivatives; those calls are converted at the rate a derivative-free method would pay for
 the same information from the same black box, by forward differences over the ``n_var = 3 n``

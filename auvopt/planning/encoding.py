@@ -3,7 +3,7 @@
 Both map a population ``X`` ``(N, 3n)`` to the n free waypoints ``(N, n, 3)`` (start and goal are
 added by the problem) and back, vectorised:
 
-- :class:`AbsoluteEncoding` — SPEC §3: ``X = [x1, y1, z1, …, xn, yn, zn]``, bounded by the space.
+- :class:`AbsoluteEncoding` — §3: ``X = [x1, y1, z1, …, xn, yn, zn]``, bounded by the space.
   The paper's encoding, kept for reproducing it.
 - :class:`CorridorEncoding` — waypoint i sits at station i of a reference route (the straight line
   start -> goal, or a roadmap route), at arc-length fraction ``i / (n + 1)``; its three variables
@@ -34,7 +34,7 @@ DEFAULT_HALF_WIDTH = 0.3
 
 
 class AbsoluteEncoding:
-    """SPEC §3: the waypoints' coordinates themselves, bounded by the space."""
+    """§3: the waypoints' coordinates themselves, bounded by the space."""
 
     name = "absolute"
 

@@ -1,13 +1,13 @@
-"""Generated scenes: walls with gaps, forests, 3D mazes and their mix (issue 12, item 5).
+"""Generated scenes: walls with gaps, forests, 3D mazes and their mix.
 
 :func:`generate_scene` turns a validated :class:`SceneOptions` and an integer seed into a
 :class:`GeneratedScene`: a :class:`~auvopt.planning.scenario.Scenario` (valid under the rules of
-SPEC §2, its TOML text from :meth:`Scenario.to_toml`) and, for the kinds with gates, a *witness*:
+§2, its TOML text from :meth:`Scenario.to_toml`) and, for the kinds with gates, a *witness*:
 a hand-constructed route through the gates, ``(n + 2, 3)`` waypoints, start and goal included.
 Everything is drawn from ``numpy.random.default_rng([seed, attempt])``; no global random state,
 so a scene is reproducible from ``(options, seed, attempt)``.
 
-Kinds (space ``[0, L] x [0, W] x [0, D]``, NED, z = depth, metres; SPEC §1):
+Kinds (space ``[0, L] x [0, W] x [0, D]``, NED, z = depth, metres; §1):
 
 - ``"walls"``: walls across the whole space (full width and depth, normal to x), each with one
   full-depth gap; the gaps lie off the straight line from start to goal, on alternating sides,
@@ -83,7 +83,7 @@ class SceneOptions:
         (forest) or ``round((4 + 12 d) A)`` (mix), ``A`` the floor area in units of
         500 m x 500 m.
     waypoints
-        n, free waypoints of the scenario (SPEC §2); default ``4 + walls`` (walls, maze),
+        n, free waypoints of the scenario (§2); default ``4 + walls`` (walls, maze),
         ``5 + walls`` (mix), 6 (forest).
     safety_margin, max_turn_deg, max_pitch_deg
         Written into the scenario's ``[mission]`` (defaults 5 m, 60°, 30°).

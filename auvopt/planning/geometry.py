@@ -1,4 +1,4 @@
-"""Path geometry of SPEC §3–4 in plain numpy: the readable reference implementation.
+"""Path geometry of §3–4 in plain numpy: the readable reference implementation.
 
 Everything is vectorised over a population of paths and over segments and obstacles
 (broadcasting, no Python loop).  The fast compiled kernel in :mod:`auvopt.planning.kernel`
@@ -31,11 +31,11 @@ CHUNK_ELEMENTS = 1 << 18
 pairs, so its memory is bounded whatever the obstacle count."""
 
 FEASIBILITY_TOL = 1e-9
-"""A path is feasible when its total violation V is at most this (SPEC §4), everywhere."""
+"""A path is feasible when its total violation V is at most this (§4), everywhere."""
 
 
 class PathTerms(NamedTuple):
-    """Raw per-path terms of SPEC §4 (each of shape ``(N,)``)."""
+    """Raw per-path terms of §4 (each of shape ``(N,)``)."""
 
     length: np.ndarray
     """L = sum of segment lengths (m)."""
@@ -113,7 +113,7 @@ def segment_angles(W):
 
 
 def path_terms(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) -> PathTerms:
-    """All raw SPEC §4 terms for a population of paths ``W`` ``(N, n + 2, 3)``.
+    """All raw §4 terms for a population of paths ``W`` ``(N, n + 2, 3)``.
 
     Obstacles are given already inflated by the safety margin.
     """
@@ -144,7 +144,7 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
     W = np.asarray(W, dtype=float)
     A, B = W[:, :-1], W[:, 1:]
     best = np.full(W.shape[0], np.inf)
-    # obstacles in chunks: temporaries of at most about CHUNK_ELEMENTS x 3 floats (issue 18)
+    # obstacles in chunks: temporaries of at most about CHUNK_ELEMENTS x 3 floats
     step = max(1, CHUNK_ELEMENTS // max(A.shape[0] * A.shape[1], 1))
     for k in range(0, len(sphere_r), step):
         c, r = sphere_c[k : k + step], sphere_r[k : k + step]

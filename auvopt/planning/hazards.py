@@ -1,4 +1,4 @@
-"""Surface and seabed as hazards: exact inside-lengths of path segments (issue 16).
+"""Surface and seabed as hazards: exact inside-lengths of path segments.
 
 For a segment ``P(t) = A + t (B − A)``, ``t ∈ [0, 1]``, of length ``ℓ = ‖B − A‖``:
 
@@ -12,7 +12,7 @@ For a segment ``P(t) = A + t (B − A)``, ``t ∈ [0, 1]``, of length ``ℓ = �
   that quadratic bound the intervals where ``f > 0`` — exact up to rounding.
 
 Divided by ``L_SE`` they are the violations ``V_D`` (depth) and ``V_A`` (altitude) that
-:class:`~auvopt.planning.problem.AUVPathProblem` adds to ``V`` like ``V_O`` (SPEC §4): both are
+:class:`~auvopt.planning.problem.AUVPathProblem` adds to ``V`` like ``V_O`` (§4): both are
 0 exactly when the path keeps the margins, and grow continuously with the intrusion.
 
 Two implementations, tested equal to 1e-10: :func:`hazard_lengths_numpy` (plain vectorised numpy,

@@ -1,4 +1,4 @@
-"""Compiled per-path kernel of SPEC §4 (numba), the fast path behind ``AUVPathProblem``.
+"""Compiled per-path kernel of §4 (numba), the fast path behind ``AUVPathProblem``.
 
 The formulas are those of :mod:`auvopt.planning.geometry` (the numpy reference, which the tests
 compare this kernel against), written as one loop per path so that no temporary arrays are
@@ -117,7 +117,7 @@ serially, where thread start-up would cost more than it saves."""
 
 
 def evaluate_paths(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) -> np.ndarray:
-    """Raw SPEC §4 terms for paths ``W`` ``(N, n + 2, 3)``, inflated obstacles given.
+    """Raw §4 terms for paths ``W`` ``(N, n + 2, 3)``, inflated obstacles given.
 
     Returns ``(N, 5)``: length (m), F2, inside length (m), V_psi (rad), V_theta (rad) — the
     fields of :class:`auvopt.planning.geometry.PathTerms` in order.

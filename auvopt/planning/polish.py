@@ -1,23 +1,23 @@
-"""Local refinement of a planned path by a CasADi NLP solved with IPOPT (issue 8).
+"""Local refinement of a planned path by a CasADi NLP solved with IPOPT.
 
 A global planner (the swarm) decides *which side* of every obstacle the path passes; it is slow to
-settle the last metres.  :func:`polish` takes one decision vector ``x`` (SPEC §3) and solves, from
+settle the last metres.  :func:`polish` takes one decision vector ``x`` (§3) and solves, from
 it, the nonlinear programme over the ``3 n`` waypoint coordinates
 
-    minimise    w1 F1~ + w2 F2~                            (smooth surrogate of SPEC §4)
+    minimise    w1 F1~ + w2 F2~                            (smooth surrogate of §4)
     subject to  space bounds on every waypoint,
-                |Δψ_i| <= ψ_max − δ_ψ,  |θ_i| <= θ_max − δ_θ  (SPEC §4 angle limits),
+                |Δψ_i| <= ψ_max − δ_ψ,  |θ_i| <= θ_max − δ_θ  (§4 angle limits),
                 every segment outside every inflated sphere (exact, C¹ constraint),
                 every segment on a fixed side of a plane separating it from each inflated box,
                 every waypoint at least min_depth deep, and points sampled along every segment
-                at least min_altitude above the seabed (issue 16).
+                at least min_altitude above the seabed.
 
 Surrogates (used inside the NLP only):
 
 - ``F1~``: segment lengths ``sqrt(|s|² + ε_L²)``;
 - headings change by the *vector angle* of the horizontal projections ``h``, in half-angle form
   ``Δψ_i = 2 atan2(h_{i-1} × h_i, |h_{i-1}| |h_i| + h_{i-1} · h_i)`` with ``|h| = sqrt(h² + ε_h²)``
-  (equal to SPEC §4's ``wrap(ψ_i − ψ_{i-1})`` up to ε_h, without atan2's branch cut, and with a
+  (equal to §4's ``wrap(ψ_i − ψ_{i-1})`` up to ε_h, without atan2's branch cut, and with a
   denominator > 0 even for a zero-length segment); pitch ``θ_i = atan2(−Δz, |h_i|)``; ``|·|`` in
   F2 is ``sqrt(x² + ε_a²)``.
 
@@ -35,7 +35,7 @@ Obstacle constraints:
   for a segment that cuts the box, the face that is cheapest to move both endpoints beyond — and
   re-chosen from the new path in each of ``rounds`` re-linearisations.
 
-Surface and seabed (issue 16, scenes with hazards only): ``z >= min_depth`` is a bound on every
+Surface and seabed (scenes with hazards only): ``z >= min_depth`` is a bound on every
 waypoint's z — z is linear along a segment, so the endpoints keep the whole segment deep enough;
 the seabed ``b(x, y)`` is a CasADi ``interpolant`` (``"linear"`` on the grid is bilinear, equal
 to :mod:`auvopt.planning.seabed`), and ``b(p) − z(p) >= min_altitude + seabed_slack`` at
@@ -45,7 +45,7 @@ then rejects the candidate like any other.
 
 The NLP is built once per problem structure (scenario, weights, surrogate settings) and cached;
 the planes are parameters.  Whatever IPOPT returns is clipped to the bounds and judged by the
-EXACT SPEC §4 evaluation (:meth:`AUVPathProblem.terms`), never by the surrogate: a candidate is
+EXACT §4 evaluation (:meth:`AUVPathProblem.terms`), never by the surrogate: a candidate is
 kept only if it is feasible (``V <= 1e-9``) and strictly better than the best path so far; if no
 candidate qualifies the input is returned unchanged (``improved=False``).  A candidate that fails
 the exact check is salvaged, if possible, by a short backtracking line search between the best
@@ -82,11 +82,11 @@ class PolishResult:
     x: np.ndarray
     """The returned decision vector ``(3n,)``: the polished path, or the input if not improved."""
     report: PathReport
-    """The exact SPEC §4 report of ``x``."""
+    """The exact §4 report of ``x``."""
     improved: bool
     """True when ``x`` is feasible and its fitness is strictly lower than the input's."""
     n_evals: int
-    """Number of decision vectors evaluated by the exact SPEC §4 evaluation (input included)."""
+    """Number of decision vectors evaluated by the exact §4 evaluation (input included)."""
     nlp_status: str
     """IPOPT's return status of the last NLP solved (``"not solved"`` if none was)."""
     nlp_iterations: int
@@ -405,7 +405,7 @@ def _sphere_slots(problem: AUVPathProblem, W: np.ndarray, n_slots: int, slack: f
     centres, radii = problem._spheres
     if n_slots == 0:
         return np.zeros(0)
-    if problem.grid is not None:  # broad phase: only the candidates near the path (issue 18)
+    if problem.grid is not None:  # broad phase: only the candidates near the path
         nearest = problem.grid.nearest_spheres(W, n_slots)
         return np.concatenate(
             [centres[nearest], ((radii[nearest] + slack) ** 2)[..., None]], axis=-1
@@ -440,7 +440,7 @@ def nlp_constraints(
     """The polish NLP's constraints ``g(x)`` and bounds ``(lbg, ubg)`` at ``x`` (planes from ``x``).
 
     For checking that the NLP is conservative: when ``lbg <= g <= ubg`` and ``x`` is within the
-    bounds, the exact SPEC §4 evaluation of ``x`` must find no violation.
+    bounds, the exact §4 evaluation of ``x`` must find no violation.
     """
     x = np.asarray(x, dtype=float)
     if x.shape != (problem.n_var,):
@@ -462,7 +462,7 @@ def _fitness(problem: AUVPathProblem, terms: dict) -> np.ndarray:
 
 
 def _better(F_a, V_a, F_b, V_b) -> np.ndarray:
-    """Deb's rules with the SPEC §4 tolerance: is a strictly better than b?"""
+    """Deb's rules with the §4 tolerance: is a strictly better than b?"""
     fa, fb = V_a <= FEASIBILITY_TOL, V_b <= FEASIBILITY_TOL
     return np.where(fa & fb, F_a < F_b, np.where(fa | fb, fa, V_a < V_b))
 
@@ -492,7 +492,7 @@ def polish(
     problem
         The :class:`AUVPathProblem` (any form; single-objective fitness of that form decides).
     x
-        Decision vector ``(3n,)`` (SPEC §3); it may be infeasible.
+        Decision vector ``(3n,)`` (§3); it may be infeasible.
     rounds
         Number of NLP solves, the box planes being re-chosen from the current path before each.
     max_iter
@@ -514,10 +514,10 @@ def polish(
         and the seabed among them — default the scenario's safety margin (at most a quarter of
         the space's extent on each axis).  The exact check does not ask for it; it keeps the
         tracked vehicle, which overshoots a turn by up to about a metre, inside the space, so
-        that a polished path also passes the closed-loop verification (SPEC §9).
+        that a polished path also passes the closed-loop verification (§9).
     seabed_samples
         Points per segment at which the NLP keeps ``min_altitude`` above the seabed (scenes with
-        surface/seabed hazards only, issue 16).
+        surface/seabed hazards only).
     seabed_slack
         Extra altitude (m) the NLP keeps above ``min_altitude`` at those points (and extra depth
         below ``min_depth``), so that the seabed between samples rarely cuts the exact margin.
@@ -568,7 +568,7 @@ def polish(
     )
     inset = np.minimum(boundary_margin, 0.25 * (problem.xu - problem.xl))
     xl, xu = problem.xl + inset, problem.xu - inset
-    if problem._hazards is not None:  # z >= min_depth (+ slack) on every waypoint, issue 16
+    if problem._hazards is not None:  # z >= min_depth (+ slack) on every waypoint
         z_min = min(problem._hazards.min_depth + seabed_slack, xu[2])
         xl[2::3] = np.maximum(xl[2::3], z_min)
     x_in = np.clip(x0, xl, xu)

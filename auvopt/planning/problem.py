@@ -1,4 +1,4 @@
-"""The 3D AUV path-planning problem as a pymoo ``Problem`` (SPEC §3–4, §11).
+"""The 3D AUV path-planning problem as a pymoo ``Problem`` (§3–4, §11).
 
 One class, three forms:
 
@@ -6,7 +6,7 @@ One class, three forms:
   ``F = w1 F1 + w2 F2 + w3 (F3 + V_O + V_psi + V_theta)``, no constraints;
 - ``"constrained"`` — objective ``w1 F1 + w2 F2`` and inequality constraints
   ``G = [V_O, V_psi, V_theta] <= 0`` (pymoo's feasibility-first handling), plus
-  ``[V_D, V_A]`` for a scene with surface/seabed hazards (issue 16, :mod:`~auvopt.planning.hazards`;
+  ``[V_D, V_A]`` for a scene with surface/seabed hazards (:mod:`~auvopt.planning.hazards`;
   V includes them too);
 - ``"multi"`` — objectives ``(F1, F2)`` (and, with ``clearance=True``, minus the smallest
   clearance to an inflated obstacle, m), same ``G``.
@@ -35,14 +35,14 @@ __all__ = ["FORMS", "AUVPathProblem", "PathReport"]
 
 FORMS = ("penalty", "constrained", "multi")
 OBJECTIVES = ("length", "time")
-"""``F1``: path length ratio (SPEC §4) or travel-time ratio in the current (issue 13)."""
+"""``F1``: path length ratio (§4) or travel-time ratio in the current."""
 BACKENDS = ("numba", "numpy")
 BROADPHASES = ("auto", "grid", "none")
 
 
 @dataclass(frozen=True)
 class PathReport:
-    """Every SPEC §4 term of one path (see :meth:`AUVPathProblem.report`)."""
+    """Every §4 term of one path (see :meth:`AUVPathProblem.report`)."""
 
     F: float
     """This form's scalar fitness (the penalty fitness for the multi-objective form)."""
@@ -68,7 +68,7 @@ class PathReport:
     """*Planned clearance, inflated*: the smallest distance (m) from the planned polyline to an
     inflated obstacle surface (0 if it enters one); ``inf`` without obstacles."""
     V_depth: float = 0.0
-    """Depth violation V_D: length shallower than ``min_depth`` / L_SE (issue 16)."""
+    """Depth violation V_D: length shallower than ``min_depth`` / L_SE."""
     V_altitude: float = 0.0
     """Altitude violation V_A: length closer than ``min_altitude`` to the seabed / L_SE."""
     time: float | None = None
@@ -88,7 +88,7 @@ class PathReport:
 
 
 class AUVPathProblem(Problem):
-    """The AUV path-planning problem of a scenario (SPEC §4).
+    """The AUV path-planning problem of a scenario (§4).
 
     Parameters
     ----------
@@ -106,7 +106,7 @@ class AUVPathProblem(Problem):
     backend
         ``"numba"`` (compiled, default) or ``"numpy"`` (the reference implementation).
     encoding
-        ``"absolute"`` (default, SPEC §3: ``X = [x1, y1, z1, …, xn, yn, zn]``, bounded by the
+        ``"absolute"`` (default, §3: ``X = [x1, y1, z1, …, xn, yn, zn]``, bounded by the
         space) or ``"corridor"`` (offsets from stations along a reference route, see
         :mod:`auvopt.planning.encoding`).
     reference
@@ -116,7 +116,7 @@ class AUVPathProblem(Problem):
     corridor_width
         Corridor only: half-width of the corridor (m; default 0.3 x start–goal distance).
     n_waypoints
-        Number n of free waypoints, overriding the scenario's ``mission.waypoints`` (SPEC §3);
+        Number n of free waypoints, overriding the scenario's ``mission.waypoints`` (§3);
         :attr:`scenario` is then the scenario with that count.
     broadphase
         Numba backend: ``"grid"`` (uniform grid over the inflated obstacles, built once:
@@ -124,14 +124,14 @@ class AUVPathProblem(Problem):
         ``"auto"`` (default: the grid from ``broadphase.BROADPHASE_FROM`` obstacles on).  The
         answers are the same; only the speed differs.
     objective
-        ``"length"`` (default, SPEC §4: ``F1 = L / L_SE``) or ``"time"``: ``F1 = T U / L_SE``,
+        ``"length"`` (default, §4: ``F1 = L / L_SE``) or ``"time"``: ``F1 = T U / L_SE``,
         the travel time ``T`` at the speed ``U`` through the water in the scenario's current
         over the still-water time of the straight line (:mod:`auvopt.planning.travel_time`); a
         leg that cannot be made good adds its violation ``V_C`` to ``V`` (and to the first
         constraint, with ``V_O``).
     speed
         ``U``, the speed through the water (m/s) of ``objective="time"`` and of ``report``'s
-        ``time``; default 1.5 (SPEC §6's ``u_d``).
+        ``time``; default 1.5 (§6's ``u_d``).
     """
 
     def __init__(
@@ -215,7 +215,7 @@ class AUVPathProblem(Problem):
             xu=self.encoding.xu,
         )
 
-    # --- encoding (SPEC §3) ------------------------------------------------------------------
+    # --- encoding (§3) ------------------------------------------------------------------
     def decode_population(self, X) -> np.ndarray:
         """``(N, 3n)`` decision vectors -> ``(N, n + 2, 3)`` waypoints, start and goal included."""
         X = np.asarray(X, dtype=float)
@@ -248,9 +248,9 @@ class AUVPathProblem(Problem):
             raise ValueError(f"waypoints have shape {P.shape}: expected ({n + 2}, 3) or ({n}, 3)")
         return self.encoding.encode(P)
 
-    # --- evaluation (SPEC §4) ----------------------------------------------------------------
+    # --- evaluation (§4) ----------------------------------------------------------------
     def terms(self, X) -> dict[str, np.ndarray]:
-        """Every SPEC §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
+        """Every §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
         W = self.decode_population(X)
         (sc, sr), (blo, bhi) = self._spheres, self._boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
@@ -272,7 +272,7 @@ class AUVPathProblem(Problem):
         V_O = inside / self.L_SE
         V = V_O + v_psi + v_theta
         V_D = V_A = np.zeros_like(V)
-        if self._hazards is not None:  # issue 16; scenes without the hazards score as before
+        if self._hazards is not None:  # scenes without the hazards score as before
             hz = hazards.path_hazards(W, self._hazards, self.backend) / self.L_SE
             V_D, V_A = hz[:, 0], hz[:, 1]
             V = V + V_D + V_A
@@ -307,7 +307,7 @@ class AUVPathProblem(Problem):
     def segment_inside_length(self, A, B) -> np.ndarray:
         """Length (m) of each segment ``A[i] -> B[i]`` inside the inflated obstacles, ``(N,)``.
 
-        ``A``, ``B``: ``(N, 3)``; the SPEC §4 inside length summed over obstacles (0 exactly when
+        ``A``, ``B``: ``(N, 3)``; the §4 inside length summed over obstacles (0 exactly when
         the segment is collision-free), by the broad phase when this problem has one — the batch
         query for motion validity checks (roadmaps)."""
         A = np.ascontiguousarray(A, dtype=float)
@@ -349,7 +349,7 @@ class AUVPathProblem(Problem):
         return t["weighted"] if self.form == "constrained" else t["penalty"]
 
     def report(self, x) -> PathReport:
-        """Every SPEC §4 term of one solution ``x`` ``(3n,)``, by the code of ``_evaluate``."""
+        """Every §4 term of one solution ``x`` ``(3n,)``, by the code of ``_evaluate``."""
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_var,):
             raise ValueError(f"x has shape {x.shape}: expected ({self.n_var},)")

@@ -1,6 +1,6 @@
 """Roadmap stage on OMPL: collision-free routes in distinct passages, and their n-waypoint encoding.
 
-The swarms of SPEC §5 search the waypoint space blindly, and the obstacle penalty of SPEC §4 (a
+The swarms of §5 search the waypoint space blindly, and the obstacle penalty of §4 (a
 length inside the inflated obstacles) is flat across a wall, so nothing pulls a swarm towards a gap
 that lies off the straight line.  A sampling-based planner finds such a gap by construction.  This
 module runs OMPL's geometric planners (``ompl.geometric``: RRT-Connect, BIT*, Informed RRT*, ...)
@@ -9,7 +9,7 @@ in the scenario's box with validity decided by auvopt's own exact geometry:
 - a state is valid when it is inside the space and outside every inflated obstacle (and keeps the
   scene's ``min_depth`` and ``min_altitude``);
 - a motion is valid when the straight segment between two states has zero length inside every
-  inflated obstacle — the exact SPEC §4 inside length, computed by the compiled kernel of
+  inflated obstacle — the exact §4 inside length, computed by the compiled kernel of
   :mod:`auvopt.planning.kernel` (an OMPL ``MotionValidator``, so no discretisation of motions) —
   and zero length inside the surface and seabed margins (:mod:`auvopt.planning.hazards`).
 
@@ -20,8 +20,8 @@ touches the obstacles it passes between), which closes that passage to the next 
 A route is then converted into the problem's encoding (:func:`route_to_x`): shortened greedily
 (string pulling with exact segment checks), its corners kept, the longest legs split until it has
 the problem's ``n`` free waypoints (or, with more corners than ``n``, resampled by arc length), and
-the turn and pitch limits of SPEC §4 repaired where a corner can be cut without a collision.  Every
-result is judged by the exact SPEC §4 evaluation of the problem like any other solution.
+the turn and pitch limits of §4 repaired where a corner can be cut without a collision.  Every
+result is judged by the exact §4 evaluation of the problem like any other solution.
 
 Reproducibility: OMPL's generator is re-seeded from ``seed`` before every planner call and each
 call ends after a fixed number of planner iterations (:attr:`RoadmapSettings.iterations`), so a

@@ -1,4 +1,4 @@
-"""Scenario files: the space, the mission and the obstacles (SPEC §2).
+"""Scenario files: the space, the mission and the obstacles (§2).
 
 A scenario is one TOML file.  :func:`load_scenario` accepts a path or the bare name of a
 shipped scenario (``"space1"``), validates every key and returns a frozen :class:`Scenario`.
@@ -8,7 +8,7 @@ nothing is half-loaded.
 Issue 16 adds ``mission.min_depth``, ``mission.min_altitude`` and an optional ``[seabed]`` table
 (:mod:`auvopt.planning.seabed`; every key in ``docs/guide/seabed.md``).
 
-Frames and units (SPEC §1): NED, ``z`` down (depth), metres; angles are radians in the code and
+Frames and units (§1): NED, ``z`` down (depth), metres; angles are radians in the code and
 degrees in the file only where a key ends in ``_deg``.
 """
 
@@ -62,7 +62,7 @@ class Sphere:
     radius: float
 
     def inflated(self, margin: float) -> Sphere:
-        """The sphere grown by ``margin`` (m): radius + margin (SPEC §2)."""
+        """The sphere grown by ``margin`` (m): radius + margin (§2)."""
         return Sphere(self.center, self.radius + margin)
 
 
@@ -74,7 +74,7 @@ class Box:
     upper: tuple[float, float, float]
 
     def inflated(self, margin: float) -> Box:
-        """The box with every face moved outward by ``margin`` (m), sharp corners (SPEC §2)."""
+        """The box with every face moved outward by ``margin`` (m), sharp corners (§2)."""
         return Box(
             tuple(v - margin for v in self.lower),
             tuple(v + margin for v in self.upper),
@@ -83,7 +83,7 @@ class Box:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated planning scenario (SPEC §2).
+    """A validated planning scenario (§2).
 
     Attributes are plain floats/tuples so the object is hashable and picklable; the ``*_array``
     properties give the obstacle data as numpy arrays for vectorised kernels.
@@ -107,11 +107,11 @@ class Scenario:
     toml_text: str = field(default="", compare=False, repr=False)
     """The TOML text this scenario was loaded from (or an equivalent one), see :meth:`to_toml`."""
     min_depth: float = 0.0
-    """d_min (m): paths stay at least this far below the surface (issue 16)."""
+    """d_min (m): paths stay at least this far below the surface."""
     min_altitude: float = 0.0
-    """h_min (m): paths stay at least this far above the seabed (issue 16)."""
+    """h_min (m): paths stay at least this far above the seabed."""
     seabed: Seabed | None = None
-    """The bathymetry of ``[seabed]``; None: the seabed is the space's floor (issue 16)."""
+    """The bathymetry of ``[seabed]``; None: the seabed is the space's floor."""
     current: CurrentField | None = None
     """The ocean current of the ``[current]`` table (:mod:`auvopt.planning.current`), or None."""
 
@@ -200,7 +200,7 @@ def shipped_scenarios() -> list[str]:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load a scenario by file path or by the bare name of a shipped one (SPEC §2, §11).
+    """Load a scenario by file path or by the bare name of a shipped one (§2, §11).
 
     Raises :class:`ScenarioError` (a ``ValueError``) naming the file, key and value when the
     file is missing or invalid.

@@ -1,6 +1,6 @@
-"""The seabed of a scenario: a bathymetry grid, bilinear between its nodes (issue 16).
+"""The seabed of a scenario: a bathymetry grid, bilinear between its nodes.
 
-A :class:`Seabed` is the depth ``b(x, y)`` (m, positive down, NED as SPEC §1) of the sea floor on a
+A :class:`Seabed` is the depth ``b(x, y)`` (m, positive down, NED as §1) of the sea floor on a
 rectilinear grid of nodes ``x_0 < … < x_(nx−1)`` (north) and ``y_0 < … < y_(ny−1)`` (east), bilinear
 inside each cell.  Outside the grid the boundary cell's bilinear polynomial is continued (the
 grid of a scenario covers its space, so planned paths never get there).
@@ -164,7 +164,7 @@ def _first(names, candidates):
 
 
 def read_bathymetry(path, variable: str | None = None, origin=None) -> Seabed:
-    """Read a NetCDF bathymetry grid with xarray (issue 16).
+    """Read a NetCDF bathymetry grid with xarray.
 
     ``variable``: ``"depth"`` (positive down) or ``"elevation"`` (positive up, GEBCO style: the
     sea floor is negative); default the one the file has (``depth`` first).  Coordinates ``x``/``y``
@@ -342,7 +342,7 @@ def _short(v) -> str:
 
 # --- scenario checks ---------------------------------------------------------------------------
 def check_seabed(scenario, error: ErrorFn) -> None:
-    """Validate a scenario's ``min_depth``, ``min_altitude`` and ``seabed`` (issue 16).
+    """Validate a scenario's ``min_depth``, ``min_altitude`` and ``seabed``.
 
     ``min_depth``, ``min_altitude`` finite and ≥ 0; the seabed grid covers the space horizontally;
     start and goal are in water (seabed depth > 0 there), at least ``min_depth`` deep and at

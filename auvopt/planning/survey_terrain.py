@@ -1,4 +1,4 @@
-"""The generated terrain of the shipped ``survey`` scenario: a ridge and a canyon (issue 16).
+"""The generated terrain of the shipped ``survey`` scenario: a ridge and a canyon.
 
 :func:`survey_depth` is the analytic seabed depth (m, positive down, NED) over the 500 m x 500 m
 survey area; :func:`survey_bathymetry` samples it on a grid, and :func:`write_survey_bathymetry`

@@ -1,4 +1,4 @@
-"""Travel time of a path through a current (issue 13, ``AUVPathProblem(objective="time")``).
+"""Travel time of a path through a current (``AUVPathProblem(objective="time")``).
 
 A vehicle holding the speed ``U`` (m/s) through the water makes good the direction ``d`` of a leg
 in the current ``v_c`` when its water velocity ``w`` (``|w| = U``) cancels the current across the

@@ -1,4 +1,4 @@
-"""Closed-loop verification of planned paths (SPEC §9): settings, simulation and report."""
+"""Closed-loop verification of planned paths (§9): settings, simulation and report."""
 
 from auvopt.sim.report import TrackingReport
 from auvopt.sim.settings import SettingsError, TrackingSettings

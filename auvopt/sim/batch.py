@@ -1,4 +1,4 @@
-"""Many closed-loop flights of one path at once: a CasADi ``map`` over samples (issue 13).
+"""Many closed-loop flights of one path at once: a CasADi ``map`` over samples.
 
 Each sample has its own initial state, its own simulated vehicle (the *plant* parameters,
 :data:`~auvopt.sim.integrator.PLANT_PARAMETERS`, while the controller keeps the nominal model of

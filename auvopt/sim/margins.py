@@ -1,7 +1,7 @@
-"""Safety margins of a flown trajectory: obstacles, surface and seabed (issue 16).
+"""Safety margins of a flown trajectory: obstacles, surface and seabed.
 
 A plan promises margins: ``safety_margin`` to every obstacle, ``min_depth`` below the surface and
-``min_altitude`` above the seabed (SPEC §2, issue 16).  A flight may eat into them — the vehicle
+``min_altitude`` above the seabed (§2).  A flight may eat into them — the vehicle
 does not follow the polyline exactly — and :func:`margin_checks` measures by how much, from the
 sampled trajectory: for each hazard the smallest clearance, the deepest intrusion into the margin
 (m), the time spent inside the margin (s) and where the tightest pass happened.  The verification
@@ -55,7 +55,7 @@ class MarginCheck:
 
     def kept(self, fraction: float) -> bool:
         """Whether the clearance keeps ``fraction`` of the margin: ``clearance >= fraction ·
-        margin`` (and, for obstacles, ``clearance > 0`` as SPEC §9: touching one is a hit)."""
+        margin`` (and, for obstacles, ``clearance > 0`` as §9: touching one is a hit)."""
         kept = self.clearance >= fraction * self.margin
         return kept and (self.clearance > 0.0 or self.hazard != "obstacles")
 

@@ -1,4 +1,4 @@
-"""Compiled flight metrics (numba): the verification numbers of SPEC §9 for one trajectory.
+"""Compiled flight metrics (numba): the verification numbers of §9 for one trajectory.
 
 The same quantities as :func:`auvopt.sim.simulate.polyline_offsets` (nearest point of the
 planned polyline, split into horizontal and vertical offsets), :func:`obstacle_clearance` (the
@@ -65,7 +65,7 @@ def _metrics(X, W, sc, sr, blo, bhi, lo, hi):
 def flight_metrics(X, waypoints, scenario) -> dict:
     """``cross_track_rms``, ``cross_track_max``, ``vertical_rms``, ``vertical_max`` (m),
     ``min_clearance`` (m, ``inf`` without obstacles) and ``inside_space`` of positions ``X``
-    ``(N, 3)`` against the polyline ``waypoints`` and the scenario (SPEC §9)."""
+    ``(N, 3)`` against the polyline ``waypoints`` and the scenario (§9)."""
     X = np.ascontiguousarray(X, dtype=float)
     W = np.ascontiguousarray(waypoints, dtype=float)
     sc, sr = scenario.sphere_arrays(inflated=False)

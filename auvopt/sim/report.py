@@ -1,4 +1,4 @@
-"""The tracking report of a closed-loop verification run (SPEC §9, §11)."""
+"""The tracking report of a closed-loop verification run (§9, §11)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def _json_value(value):
 
 @dataclass(frozen=True, eq=False)
 class TrackingReport:
-    """Result of :func:`auvopt.simulate` (SPEC §9).
+    """Result of :func:`auvopt.simulate` (§9).
 
     Time series have one row per sample ``t[i] = i · dt`` (``N`` samples, the last one the arrival
     at the goal, the end of the run at ``t_max`` or the last finite state before divergence).
@@ -59,9 +59,9 @@ class TrackingReport:
     r_d: np.ndarray
     """Desired yaw rate (rad/s), ``(N,)``."""
     velocity_errors: np.ndarray
-    """``[e_u, e_q, e_r]`` of SPEC §8, ``(N, 3)``."""
+    """``[e_u, e_q, e_r]`` of §8, ``(N, 3)``."""
     path_errors: np.ndarray
-    """``[x_e, y_e, z_e]`` in the active segment's path frame (m), ``(N, 3)`` (SPEC §7)."""
+    """``[x_e, y_e, z_e]`` in the active segment's path frame (m), ``(N, 3)`` (§7)."""
     segment: np.ndarray
     """Index k of the active segment, ``(N,)`` int."""
     saturated: np.ndarray
@@ -90,8 +90,8 @@ class TrackingReport:
     diverged: bool
     """The simulation produced a non-finite or absurd state and was stopped."""
     verified: bool
-    """reached_goal and min_clearance > 0 and inside_space (and not diverged), SPEC §9, and
-    every safety margin kept to ``settings["margin_keep"]`` of it (issue 16, :attr:`margins`)."""
+    """reached_goal and min_clearance > 0 and inside_space (and not diverged), §9, and
+    every safety margin kept to ``settings["margin_keep"]`` of it (:attr:`margins`)."""
     status: str
     """One line: how the run ended."""
     t_max: float

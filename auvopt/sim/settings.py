@@ -1,4 +1,4 @@
-"""Settings of the closed-loop verification (SPEC §7–9), one validated frozen dataclass."""
+"""Settings of the closed-loop verification (§7–9), one validated frozen dataclass."""
 
 from __future__ import annotations
 
@@ -34,47 +34,47 @@ class TrackingSettings:
     """
 
     k_u: float = 0.5
-    """Surge-speed error gain (1/s), SPEC §8."""
+    """Surge-speed error gain (1/s), §8."""
     k_q: float = 2.0
-    """Pitch-rate error gain (1/s), SPEC §8."""
+    """Pitch-rate error gain (1/s), §8."""
     k_r: float = 2.0
-    """Yaw-rate error gain (1/s), SPEC §8."""
+    """Yaw-rate error gain (1/s), §8."""
     k_psi: float = 0.6
-    """Heading guidance gain k_ψ (1/s), SPEC §7."""
+    """Heading guidance gain k_ψ (1/s), §7."""
     k_theta: float = 0.6
-    """Pitch guidance gain k_θ (1/s), SPEC §7."""
+    """Pitch guidance gain k_θ (1/s), §7."""
     delta_h: float = 15.0
-    """Horizontal lookahead distance Δ_h (m), SPEC §7."""
+    """Horizontal lookahead distance Δ_h (m), §7."""
     delta_v: float = 15.0
-    """Vertical lookahead distance Δ_v (m), SPEC §7."""
+    """Vertical lookahead distance Δ_v (m), §7."""
     R_acc: float = 8.0
-    """Acceptance radius R_acc for switching and for the goal (m), SPEC §7."""
+    """Acceptance radius R_acc for switching and for the goal (m), §7."""
     dt: float = 0.05
-    """Fixed RK4 step (s), SPEC §9."""
+    """Fixed RK4 step (s), §9."""
     u_d: float = 1.5
-    """Desired surge speed (m/s), SPEC §6."""
+    """Desired surge speed (m/s), §6."""
     t_max_factor: float = 3.0
-    """The run stops at t_max = t_max_factor · L / u_d (s) if the goal is not reached, SPEC §9."""
+    """The run stops at t_max = t_max_factor · L / u_d (s) if the goal is not reached, §9."""
     tau_u_max: float = TAU_U_MAX
-    """Surge force limit (N), SPEC §6."""
+    """Surge force limit (N), §6."""
     tau_q_max: float = TAU_Q_MAX
-    """Pitch moment limit (N·m), SPEC §6."""
+    """Pitch moment limit (N·m), §6."""
     tau_r_max: float = TAU_R_MAX
-    """Yaw moment limit (N·m), SPEC §6."""
+    """Yaw moment limit (N·m), §6."""
     vehicle: AUVParams = field(default_factory=AUVParams)
-    """Vehicle parameters of the simulated model, SPEC §6."""
+    """Vehicle parameters of the simulated model, §6."""
     chunk: int = 1000
     """RK4 steps integrated per call of the generated integrator (a horizon)."""
     backend: str = "auto"
     """Integrator back end, one of :data:`BACKENDS`."""
     margin_keep: float = 0.8
     """Fraction in [0, 1] of every safety margin (obstacles' safety_margin, min_depth,
-    min_altitude) a verified flight must keep (issue 16).  0.8: the default guidance and
+    min_altitude) a verified flight must keep.  0.8: the default guidance and
     controller track the shipped plans within about 0.5 m (1 m at a sharp turn), a fifth of the
     5 m margins of the shipped scenes; a flight that eats more is not the flight that was planned.
-    0 restores SPEC §9's rule (touching nothing is enough)."""
+    0 restores §9's rule (touching nothing is enough)."""
     guidance: str = "lookahead"
-    """Guidance law: ``"lookahead"`` (SPEC §7, the paper's) or ``"ilos"`` (integral LOS,
+    """Guidance law: ``"lookahead"`` (§7, the paper's) or ``"ilos"`` (integral LOS,
     :mod:`auvopt.guidance.ilos`)."""
     ilos_sigma_h: float = 1.0
     """ILOS horizontal integral gain σ_h (m/s), used with ``guidance="ilos"``."""

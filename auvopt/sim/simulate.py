@@ -1,4 +1,4 @@
-"""Closed-loop verification of a planned path: :func:`simulate` (SPEC §9, §11)."""
+"""Closed-loop verification of a planned path: :func:`simulate` (§9, §11)."""
 
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ def _check_x0(x0) -> np.ndarray:
 
 
 def initial_state(waypoints: np.ndarray) -> np.ndarray:
-    """SPEC §6 initial state: at the start, pointing at the first waypoint, at rest."""
+    """§6 initial state: at the start, pointing at the first waypoint, at rest."""
     W = np.asarray(waypoints, dtype=float)
     alpha, beta = segment_angles(W[0], W[1])
     x0 = np.zeros(N_STATES)
@@ -103,7 +103,7 @@ def obstacle_clearance(points: np.ndarray, scenario) -> float:
     """
     P = np.asarray(points, dtype=float)
     if scenario.n_obstacles >= BROADPHASE_FROM:
-        # broad phase: O(obstacles) memory, no array of size points x obstacles (issue 18)
+        # broad phase: O(obstacles) memory, no array of size points x obstacles
         grid = build_grid(*scenario.sphere_arrays(inflated=False), *scenario.box_arrays(False))
         return grid.min_signed_distance(P)
     best = math.inf
@@ -144,7 +144,7 @@ def _resolve_scenario(scenario):
 def simulate(
     waypoints, scenario=None, settings=None, *, x0=None, current=None, plant=None, **overrides
 ) -> TrackingReport:
-    """Fly the planned polyline in closed loop and report whether it is verified (SPEC §9).
+    """Fly the planned polyline in closed loop and report whether it is verified (§9).
 
     Parameters
     ----------
@@ -157,7 +157,7 @@ def simulate(
     settings : TrackingSettings, optional
         Defaults to ``TrackingSettings()``.
     x0 : array_like, shape (10,), optional
-        Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (SPEC §6).
+        Initial state ``[x, y, z, θ, ψ, u, v, w, q, r]``; default :func:`initial_state` (§6).
     current : CurrentField or [u_N, u_E, u_D], optional
         The ocean current (m/s, NED); default the scenario's ``[current]`` (still water without
         one).  With a current, ``ν`` in the states is the velocity through the water
@@ -349,7 +349,7 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
 
 
 def _margin_fields(checks) -> dict:
-    """The TrackingReport fields of issue 16 from :func:`~auvopt.sim.margins.margin_checks`."""
+    """The TrackingReport margin fields from :func:`~auvopt.sim.margins.margin_checks`."""
     if not checks:
         return {}
     ob, su, sb = checks["obstacles"], checks["surface"], checks["seabed"]

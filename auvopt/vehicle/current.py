@@ -1,4 +1,4 @@
-"""The current field as a CasADi Function, and its place in the kinematics (issue 13).
+"""The current field as a CasADi Function, and its place in the kinematics.
 
 Fossen's marine-craft equations with an ocean current (Fossen 2011, *Handbook of Marine Craft
 Hydrodynamics and Motion Control*, §8.3 and §10.3): with the relative velocity
@@ -10,7 +10,7 @@ kinematics add the current,
 where ``v_c^n = [u_N, u_E, u_D]`` is the current in NED.  (Property 8.1: for an irrotational,
 constant current ``M_RB ν̇ + C_RB(ν) ν = M_RB ν̇_r + C_RB(ν_r) ν_r``; for a slowly varying field
 the same form is the usual approximation.)  So with a current the velocity part of the state
-``x = [η, ν_r]`` is the velocity *through the water*; the dynamics of SPEC §6 are unchanged and
+``x = [η, ν_r]`` is the velocity *through the water*; the dynamics of §6 are unchanged and
 only the first three kinematic rows gain ``v_c^n(p, t)``.  A zero current adds exact zeros.
 
 The field is a CasADi ``interpolant`` (linear) over the grid of the

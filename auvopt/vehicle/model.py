@@ -1,4 +1,4 @@
-"""The 5-DOF AUV model of SPEC §6 as CasADi expressions, built once into named Functions.
+"""The 5-DOF AUV model of §6 as CasADi expressions, built once into named Functions.
 
 State ``x = [η, ν]`` with ``η = [x, y, z, θ, ψ]`` (m, m, m, rad, rad; NED, z down, θ nose-up
 positive) and ``ν = [u, v, w, q, r]`` (m/s, m/s, m/s, rad/s, rad/s); control
@@ -17,15 +17,15 @@ from auvopt.vehicle.params import AUVParams
 __all__ = ["CONTROL_NAMES", "N_CONTROLS", "N_STATES", "STATE_NAMES", "AUVModel", "auv_xdot"]
 
 STATE_NAMES = ("x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r")
-"""State order of SPEC §11."""
+"""State order of §11."""
 CONTROL_NAMES = ("tau_u", "tau_q", "tau_r")
-"""Control order of SPEC §11."""
+"""Control order of §11."""
 N_STATES = 10
 N_CONTROLS = 3
 
 
 def auv_xdot(x, tau, params: AUVParams, v_c=None):
-    """Symbolic state derivative ``ẋ = f(x, τ)`` of SPEC §6 for CasADi ``x`` (10) and ``τ`` (3).
+    """Symbolic state derivative ``ẋ = f(x, τ)`` of §6 for CasADi ``x`` (10) and ``τ`` (3).
 
     Works with ``SX`` or ``MX`` expressions; returns a 10-vector of the same type.  ``params``
     may be any object with the :class:`AUVParams` attributes (numbers or CasADi symbols).
@@ -59,14 +59,14 @@ def auv_xdot(x, tau, params: AUVParams, v_c=None):
 
 
 class AUVModel:
-    """The AUV of SPEC §6 with its CasADi Functions, built once at construction.
+    """The AUV of §6 with its CasADi Functions, built once at construction.
 
     Attributes
     ----------
     params : AUVParams
         The parameters the Functions were built with.
     f : casadi.Function
-        ``"f"``: ``(x[10], tau[3]) -> xdot[10]`` (SPEC §11 orders).
+        ``"f"``: ``(x[10], tau[3]) -> xdot[10]`` (§11 orders).
     kinematics : casadi.Function
         ``"kinematics"``: ``(eta[5], nu[5]) -> eta_dot[5]``.
     """

@@ -1,14 +1,14 @@
-"""Parameters of the 5-DOF underactuated torpedo AUV (SPEC §6).
+"""Parameters of the 5-DOF underactuated torpedo AUV (§6).
 
 Provenance: the default values are those of a 5-DOF underactuated torpedo-shaped AUV used in the
 literature on 3D path following of underactuated AUVs (rigid-body plus added masses ``m11 … m66``,
-linear damping ``d11 … d66`` and the metacentric restoring term ``ρg∇GM_L``).  SPEC §6 fixes them
+linear damping ``d11 … d66`` and the metacentric restoring term ``ρg∇GM_L``).  §6 fixes them
 and they live here, in one place; the actuator limits of the same vehicle are
 :data:`TAU_U_MAX`, :data:`TAU_Q_MAX` and :data:`TAU_R_MAX` (used by
 :class:`auvopt.sim.TrackingSettings`).
 
 Fossen notation: ``m11 = m − X_u̇``, ``m22 = m − Y_v̇``, ``m33 = m − Z_ẇ``, ``m55 = I_y − M_q̇``,
-``m66 = I_z − N_ṙ``; ``d11 = −X_u`` etc.  Roll is neglected (φ = p = 0, SPEC §1).
+``m66 = I_z − N_ṙ``; ``d11 = −X_u`` etc.  Roll is neglected (φ = p = 0, §1).
 """
 
 from __future__ import annotations
@@ -19,11 +19,11 @@ from dataclasses import asdict, dataclass, fields
 __all__ = ["TAU_Q_MAX", "TAU_R_MAX", "TAU_U_MAX", "AUVParams", "ParameterError"]
 
 TAU_U_MAX = 800.0
-"""Surge force limit |τ_u| (N), SPEC §6."""
+"""Surge force limit |τ_u| (N), §6."""
 TAU_Q_MAX = 400.0
-"""Pitch moment limit |τ_q| (N·m), SPEC §6."""
+"""Pitch moment limit |τ_q| (N·m), §6."""
 TAU_R_MAX = 400.0
-"""Yaw moment limit |τ_r| (N·m), SPEC §6."""
+"""Yaw moment limit |τ_r| (N·m), §6."""
 
 
 class ParameterError(ValueError):
@@ -35,7 +35,7 @@ _POSITIVE = ("m11", "m22", "m33", "m55", "m66")
 
 @dataclass(frozen=True)
 class AUVParams:
-    """Inertia, damping and restoring parameters of the AUV model of SPEC §6.
+    """Inertia, damping and restoring parameters of the AUV model of §6.
 
     Masses and inertias must be finite and > 0; damping coefficients and the restoring
     coefficient finite and >= 0.  Units: kg, kg·m², kg/s, kg·m²/s and N·m.

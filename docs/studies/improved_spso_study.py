@@ -1,4 +1,4 @@
-"""The parameter study behind ImprovedSPSO's re-tuned defaults (issue 3; see the .md beside it).
+"""The parameter study behind ImprovedSPSO's re-tuned defaults (see the .md beside it).
 
     python docs/studies/improved_spso_study.py search --base 4000 --scale 0.25 --out round1.jsonl
     python docs/studies/improved_spso_study.py search --base 5000 --scale 0.2 \
@@ -7,7 +7,7 @@
 
 ``search``: 200 log-normal perturbations of the centre (the defaults when none is given), run on
 space2 with sequential halving, 16 seeds for all, 48 more for the best 30, 128 more for the best
-6; the defaults and the centre always go on as controls.  ``confirm``: the SPEC §5 values, the
+6; the defaults and the centre always go on as controls.  ``confirm``: the §5 values, the
 settings passed with ``--setting NAME=JSON`` and the current defaults on fresh seeds of every
 shipped scenario.  Runs are ImprovedSPSO on the penalty form, 10,000 evaluations, swarm 40, the
 benchmark's protocol; seeds start at ``--base`` (the benchmark uses 1-12).

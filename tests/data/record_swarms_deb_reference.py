@@ -1,6 +1,6 @@
 """Record res.X, res.F of the swarms for the bit-for-bit test of ``constraints="deb"``.
 
-Run once from the repository root at commit e12feab (before issue 15 added ``constraints=``):
+Run once from the repository root at commit e12feab (before ``constraints=`` was added):
 ``python tests/data/record_swarms_deb_reference.py`` writes ``swarms_deb_reference.json``
 next to this file, with the commit it ran at.
 """

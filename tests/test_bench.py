@@ -30,6 +30,7 @@ def test_bench_quick_report_structure(tmp_path):
         assert heading in report, heading
     assert "quick mode" in report and "×" in report
     assert "## 5. Generated scenes" in report
+    assert "## 7. The default planner at its default budget" in report
     for png in ("quality.png", "growth.png", "growth_large.png", "budget.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000

@@ -125,6 +125,24 @@ def _new_sections(r: dict) -> list[str]:
             f"exponent of evaluation time per path {large['exponents']['eval_grid_us']:.2f} "
             f"(brute force {large['exponents']['eval_brute_us']:.2f})."
         )
+    d = r.get("default_planner")
+    if d:
+        cells = []
+        for name, sc in d["scenarios"].items():
+            rows = {row["algorithm"]: row for row in sc["rows"]}
+            h = rows.pop("hybrid")
+            peer = min(rows.values(), key=lambda row: row["mean_fitness"])
+            cells.append(
+                f"{name} {h['feasible']}/{h['runs']}, {h['mean_fitness']:.4g} "
+                f"({h['gap_mean_pct']:+.2f}%), {h['median_time_s']:.2f} s "
+                f"[best OMPL peer {peer['algorithm']} {peer['feasible']}/{peer['runs']}, "
+                f"{peer['mean_fitness']:.4g}]"
+            )
+        lines.append(
+            f"- The default planner as `auvopt plan` runs it ({d['n_evals']:,} equivalent "
+            "evaluations; feasible runs, mean F (gap to best-known), median planning time; OMPL's "
+            "planners with the same wall time): " + "; ".join(cells) + "."
+        )
     sim = r.get("simulation") or {}
     if "mc_p_verified" in sim:
         lo, hi = sim["mc_p_verified_ci"]

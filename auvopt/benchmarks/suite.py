@@ -9,7 +9,9 @@ Sections, each printed as ratios against peers measured in the same run:
 3. cost growth with obstacles, waypoints and swarm size, fitted exponents (:mod:`~.growth`);
 4. the feasible rate on space2 against the evaluation budget (:mod:`~.budget`);
 5. generated scenes: feasible rate, gap to the best path found, time (:mod:`~.generated`).
-6. the swarms on pymoo's constrained g-suite against pymoo's PSO and DE (:mod:`~.constrained`).
+6. the swarms on pymoo's constrained g-suite against pymoo's PSO and DE (:mod:`~.constrained`);
+7. the default planner at its default budget on every shipped scene against OMPL's planners given
+   its wall time (:mod:`~.default_planner`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -30,6 +32,7 @@ import auvopt
 from auvopt.benchmarks import (
     budget,
     constrained,
+    default_planner,
     evaluate,
     generated,
     growth,
@@ -97,20 +100,22 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     """Run every section, write the report; returns the results dictionary."""
     t0 = time.perf_counter()
     results = {"machine": machine_info(), "quick": quick}
-    log("[1/7] evaluation throughput ...")
+    log("[1/8] evaluation throughput ...")
     results["evaluate"] = evaluate.run(quick)
-    log("[2/7] closed-loop simulation ...")
+    log("[2/8] closed-loop simulation ...")
     results["simulation"] = simulation.run(quick)
-    log("[3/7] quality at equal budget ...")
+    log("[3/8] quality at equal budget ...")
     results["quality"] = quality.run(quick, update=not quick)
-    log("[4/7] cost growth ...")
+    log("[4/8] cost growth ...")
     results["growth"] = growth.run(quick)
-    log("[5/7] feasibility against the budget ...")
+    log("[5/8] feasibility against the budget ...")
     results["budget"] = budget.run(quick)
-    log("[6/7] generated scenes ...")
+    log("[6/8] generated scenes ...")
     results["generated"] = generated.run(quick)
-    log("[7/7] pymoo's constrained suite ...")
+    log("[7/8] pymoo's constrained suite ...")
     results["constrained"] = constrained.run(quick)
+    log("[8/8] the default planner at its default budget ...")
+    results["default_planner"] = default_planner.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
@@ -240,6 +245,13 @@ def report_markdown(r: dict) -> str:
             "(`docs/guide/constraints.md`).",
             "",
             constrained.format_table(c),
+            "",
+        ]
+    if "default_planner" in r:
+        lines += [
+            "## 7. The default planner at its default budget",
+            "",
+            default_planner.format_table(r["default_planner"]),
             "",
         ]
     return "\n".join(lines)

@@ -132,7 +132,8 @@ def test_default_planner_keeps_every_margin_on_every_shipped_scene(name):
     assert result.feasible
     depth, altitude = _dense_clearances(s, result.waypoints)
     assert depth >= s.min_depth and altitude >= s.min_altitude - 1e-9
-    rep = simulate(result.waypoints, s)
+    # in a current with the integral LOS guidance (the lookahead law keeps a standing offset)
+    rep = simulate(result.waypoints, s, guidance="ilos" if s.current is not None else "lookahead")
     assert rep.verified, rep.status
     for m in rep.margins.values():
         assert m["clearance"] >= 0.8 * m["margin"]

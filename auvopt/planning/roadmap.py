@@ -78,7 +78,8 @@ class RoadmapSettings:
     iterations
         Planner iterations per call (termination-condition checks; default 4000).
     time_limit
-        Wall-time cap per call (s, default 0.5).
+        Wall-time cap per call (s, default 2.0: well above what the iteration cap takes on a loaded
+        machine, so that the iterations, not the clock, end a call and a seed gives one result).
     block_radius
         Radius of the blocking spheres, as a fraction of the start–goal distance (default 0.08).
     seed
@@ -89,7 +90,7 @@ class RoadmapSettings:
     routes: int = 4
     attempts: int | None = None
     iterations: int = 4000
-    time_limit: float = 0.5
+    time_limit: float = 2.0
     block_radius: float = 0.08
     seed: int = 0
 

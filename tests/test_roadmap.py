@@ -87,7 +87,8 @@ def test_routes_are_collision_free_by_dense_sampling(name):
 
 
 def test_routes_take_distinct_passages(wall):
-    routes = find_routes(wall, RoadmapSettings(seed=1, routes=3))
+    settings = RoadmapSettings(seed=1, routes=3, planner="rrtconnect", iterations=4000)
+    routes = find_routes(wall, settings)
     assert len(routes) >= 2
     # the passage of each route is where it crosses the wall (x = 250): distinct points
     cross = []

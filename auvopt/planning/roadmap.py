@@ -68,15 +68,20 @@ class RoadmapSettings:
     """Validated settings of the roadmap stage.
 
     planner
-        One of :data:`PLANNERS` (default ``"rrtconnect"``: fast, and the corners of its routes are
-        removed by the shortening anyway).
+        One of :data:`PLANNERS` (default ``"bitstar"``: within its iterations BIT* shortens each
+        route towards the shortest of its passage, which the polish then only has to refine, and,
+        re-seeded, it gives the same routes in every call.  Measured on the shipped scenes, 8
+        seeds, hybrid at the default budget, mean F with RRT-Connect routes / with BIT* routes:
+        forest 1.014 / 1.006, survey 1.023 / 1.020, space1 1.038 / 1.037, the others equal
+        within 0.1 %.  Informed RRT* did better still on forest (1.0015) but its routes change
+        from one call to the next in a process even when re-seeded, so it is not the default).
     routes
         How many routes in distinct passages to look for (default 4).
     attempts
         Planner calls at most (default ``2 * routes``): a call may fail or find a passage already
         known, and the search stops at the first failing call.
     iterations
-        Planner iterations per call (termination-condition checks; default 4000).
+        Planner iterations per call (termination-condition checks; default 800).
     time_limit
         Wall-time cap per call (s, default 2.0: well above what the iteration cap takes on a loaded
         machine, so that the iterations, not the clock, end a call and a seed gives one result).
@@ -86,10 +91,10 @@ class RoadmapSettings:
         Seed of OMPL's generator (default 0).
     """
 
-    planner: str = "rrtconnect"
+    planner: str = "bitstar"
     routes: int = 4
     attempts: int | None = None
-    iterations: int = 4000
+    iterations: int = 800
     time_limit: float = 2.0
     block_radius: float = 0.08
     seed: int = 0

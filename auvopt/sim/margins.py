@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -28,9 +29,6 @@ __all__ = [
 
 HAZARDS = ("obstacles", "surface", "seabed")
 """The hazards checked, in report order."""
-
-_CHUNK = 4096
-"""Samples per block of the per-sample obstacle distances (bounds the temporaries' size)."""
 
 
 @dataclass(frozen=True)
@@ -66,26 +64,47 @@ class MarginCheck:
         return d
 
 
+@numba.njit(cache=True, parallel=True)
+def _point_distances(P, centres, radii, lo, hi, out):
+    for i in numba.prange(P.shape[0]):
+        px, py, pz = P[i, 0], P[i, 1], P[i, 2]
+        best = math.inf
+        for k in range(radii.shape[0]):
+            dx, dy, dz = px - centres[k, 0], py - centres[k, 1], pz - centres[k, 2]
+            best = min(best, math.sqrt(dx * dx + dy * dy + dz * dz) - radii[k])
+        for k in range(lo.shape[0]):
+            out2 = 0.0
+            qmax = -math.inf
+            for d in range(3):
+                p = px if d == 0 else (py if d == 1 else pz)
+                q = max(lo[k, d] - p, p - hi[k, d])
+                qmax = max(qmax, q)
+                if q > 0.0:
+                    out2 += q * q
+            best = min(best, math.sqrt(out2) + min(qmax, 0.0))
+        out[i] = best
+
+
 def obstacle_distances(points: np.ndarray, scenario) -> np.ndarray:
     """Signed distance (m) of every point ``(N, 3)`` to the nearest non-inflated obstacle.
 
-    Negative inside one; ``inf`` without obstacles.  Computed in blocks of samples.
+    Negative inside one; ``inf`` without obstacles.  A compiled loop over points and obstacles
+    (the formulas of :func:`auvopt.sim.simulate.obstacle_clearance`): memory O(N), no
+    samples x obstacles array, so a 100,000-obstacle scene stays within the memory bound.
     """
-    P = np.asarray(points, dtype=float)
+    P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     out = np.full(len(P), np.inf)
     centres, radii = scenario.sphere_arrays(inflated=False)
     lo, hi = scenario.box_arrays(inflated=False)
-    for s in range(0, len(P), _CHUNK):
-        Q = P[s : s + _CHUNK, None, :]
-        best = out[s : s + _CHUNK]
-        if len(radii):
-            d = np.linalg.norm(Q - centres[None], axis=-1) - radii
-            best = np.minimum(best, d.min(axis=1))
-        if len(lo):
-            q = np.maximum(lo[None] - Q, Q - hi[None])
-            d = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
-            best = np.minimum(best, d.min(axis=1))
-        out[s : s + _CHUNK] = best
+    if len(P) and (len(radii) or len(lo)):
+        _point_distances(
+            P,
+            np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
+            np.ascontiguousarray(radii, dtype=np.float64),
+            np.ascontiguousarray(lo, dtype=np.float64).reshape(-1, 3),
+            np.ascontiguousarray(hi, dtype=np.float64).reshape(-1, 3),
+            out,
+        )
     return out
 
 

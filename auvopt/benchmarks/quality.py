@@ -101,7 +101,9 @@ def run(
             runs, curve = [], []
             for s in seeds:
                 r = plan(sc, budget=Budget(n_evals=n_evals), pop_size=pop_size, seed=s, **variant)
-                runs.append((r.x, r.report, r.time_s))
+                # the path in this section's (absolute) encoding, whatever the run's encoding:
+                # the polish and the best-known store take absolute waypoints
+                runs.append((problem.encode(r.waypoints), r.report, r.time_s))
                 curve.append((r.history_evals, r.history))
             raw[label], curves[label] = runs, curve
         ps = [_pyswarms_run(problem, pop_size, n_evals, s) for s in seeds]

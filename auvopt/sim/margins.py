@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from auvopt.planning.broadphase import _signed_dist
+
 __all__ = [
     "HAZARDS",
     "MarginCheck",
@@ -66,22 +68,11 @@ class MarginCheck:
 
 @numba.njit(cache=True, parallel=True)
 def _point_distances(P, centres, radii, lo, hi, out):
+    n = radii.shape[0] + lo.shape[0]
     for i in numba.prange(P.shape[0]):
-        px, py, pz = P[i, 0], P[i, 1], P[i, 2]
         best = math.inf
-        for k in range(radii.shape[0]):
-            dx, dy, dz = px - centres[k, 0], py - centres[k, 1], pz - centres[k, 2]
-            best = min(best, math.sqrt(dx * dx + dy * dy + dz * dz) - radii[k])
-        for k in range(lo.shape[0]):
-            out2 = 0.0
-            qmax = -math.inf
-            for d in range(3):
-                p = px if d == 0 else (py if d == 1 else pz)
-                q = max(lo[k, d] - p, p - hi[k, d])
-                qmax = max(qmax, q)
-                if q > 0.0:
-                    out2 += q * q
-            best = min(best, math.sqrt(out2) + min(qmax, 0.0))
+        for o in range(n):  # spheres, then boxes: the broad phase's exact signed distance
+            best = min(best, _signed_dist(P[i, 0], P[i, 1], P[i, 2], centres, radii, lo, hi, o))
         out[i] = best
 
 

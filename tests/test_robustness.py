@@ -8,10 +8,7 @@ import json
 import math
 import os
 import signal
-import subprocess
-import sys
-import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -120,95 +117,7 @@ def test_local_cluster_gives_the_sync_rows(sync_result):
     assert res.rows == sync_result.rows
 
 
-# --- an external scheduler on 127.0.0.1 -----------------------------------------------------
-def _wait_for(predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        time.sleep(0.2)
-    raise TimeoutError(f"timed out waiting for {what}")
-
-
-@dataclass(frozen=True)
-class ExternalCluster:
-    address: str
-    worker_cli_pid: int
-
-    def worker_pids(self) -> list[int]:
-        import psutil
-
-        return [
-            c.pid
-            for c in psutil.Process(self.worker_cli_pid).children(recursive=True)
-            if any("spawn_main" in part for part in c.cmdline())
-        ]
-
-    def wait_for_workers(self, n=2):
-        from distributed import Client
-
-        with Client(self.address, timeout="10s") as client:
-            client.wait_for_workers(n, timeout=60)
-
-
-@pytest.fixture(scope="module")
-def external_cluster(tmp_path_factory):
-    """A ``dask scheduler`` and a ``dask worker`` (2 processes, 1 thread each) on 127.0.0.1."""
-    from distributed import Client
-
-    tmp = tmp_path_factory.mktemp("cluster")
-    sched_file = tmp / "scheduler.json"
-    procs = []
-
-    def start(*args):
-        p = subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_" + args[0], *args[1:]],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            cwd=tmp,
-            start_new_session=True,
-        )
-        procs.append(p)
-        return p
-
-    try:
-        start(
-            "scheduler",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            "0",
-            "--no-dashboard",
-            "--scheduler-file",
-            str(sched_file),
-        )
-        _wait_for(sched_file.exists, 30, "the scheduler file")
-        _wait_for(lambda: json.loads(sched_file.read_text() or "{}").get("address"), 10, "address")
-        address = json.loads(sched_file.read_text())["address"]
-        start(
-            "worker",
-            address,
-            "--nworkers",
-            "2",
-            "--nthreads",
-            "1",
-            "--no-dashboard",
-            "--local-directory",
-            str(tmp),
-        )
-        with Client(address, timeout="10s") as client:
-            client.wait_for_workers(2, timeout=60)
-        yield ExternalCluster(address, procs[1].pid)
-    finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGTERM)
-        for p in reversed(procs):
-            try:
-                p.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(timeout=5)
+# --- an external scheduler on 127.0.0.1 (the external_cluster fixture of conftest.py) -----
 
 
 def test_external_scheduler_gives_the_sync_rows(external_cluster, sync_result):

@@ -87,7 +87,7 @@ def test_page_loads_without_errors_with_its_traces(page, views, name):
     assert ("spheres" in names) == bool(scenario.spheres) and ("boxes" in names) == bool(
         scenario.boxes
     )
-    n_paths = 1 + (8 if "compare" in name else 0)
+    n_paths = len(read_view_inputs(files).plans)  # the plan, and one per compared algorithm
     assert sum(n.startswith("smallest clearance: ") for n in names) == n_paths + (name == "forest")
     page.wait_for_timeout(300)
     assert page.errors == []

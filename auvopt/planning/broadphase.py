@@ -352,6 +352,26 @@ def _irange(u, v, o, c, n):
 
 
 @numba.njit(cache=True, inline="always")
+def _insert_sorted(buf, val, n, o, v):
+    """Insert obstacle ``o`` with inside length ``v`` into the first ``n`` entries of ``buf``
+    and ``val``, kept sorted by obstacle index (the brute force's summation order); a zero
+    length or an obstacle already there adds nothing.  Returns the new count."""
+    if v == 0.0:
+        return n
+    j = n
+    while j > 0 and buf[j - 1] > o:
+        j -= 1
+    if j > 0 and buf[j - 1] == o:
+        return n
+    for m in range(n, j, -1):
+        buf[m] = buf[m - 1]
+        val[m] = val[m - 1]
+    buf[j] = o
+    val[j] = v
+    return n + 1
+
+
+@numba.njit(cache=True, inline="always")
 def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid, buf, val, n):
     """One item met by the walk.  mode 0: if the segment's inside length in obstacle o is not 0,
     insert (o, length) into the sorted ``buf``/``val`` (once per o); mode 1: append o to ``buf``
@@ -370,19 +390,7 @@ def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid
             v = 0.0
     else:
         v = _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, o - ns)
-    if v == 0.0:
-        return n
-    j = n
-    while j > 0 and buf[j - 1] > o:
-        j -= 1
-    if j > 0 and buf[j - 1] == o:
-        return n
-    for m in range(n, j, -1):
-        buf[m] = buf[m - 1]
-        val[m] = val[m - 1]
-    buf[j] = o
-    val[j] = v
-    return n + 1
+    return _insert_sorted(buf, val, n, o, v)
 
 
 @numba.njit(cache=True, inline="always")
@@ -398,19 +406,7 @@ def _visit_item(o, ns, ax, ay, az, dx, dy, dz, a, seg, item, m, buf, val, n):
             v = 0.0
     else:
         v = _box_len_v(ax, ay, az, dx, dy, dz, seg, item[m, 0:3], item[m, 3:6])
-    if v == 0.0:
-        return n
-    j = n
-    while j > 0 and buf[j - 1] > o:
-        j -= 1
-    if j > 0 and buf[j - 1] == o:
-        return n
-    for q in range(n, j, -1):
-        buf[q] = buf[q - 1]
-        val[q] = val[q - 1]
-    buf[j] = o
-    val[j] = v
-    return n + 1
+    return _insert_sorted(buf, val, n, o, v)
 
 
 @numba.njit(cache=True)

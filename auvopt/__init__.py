@@ -28,6 +28,8 @@ _EXPORTS = {
     "CurrentField": "auvopt.planning.current",
     "Hybrid": "auvopt.algorithms",
     "ImprovedSPSO": "auvopt.algorithms",
+    "ImprovedSPSOParams": "auvopt.algorithms",
+    "MOPSO": "auvopt.algorithms",
     "find_routes": "auvopt.planning.roadmap",
     "load_scenario": "auvopt.planning.scenario",
     "OMPLPlanner": "auvopt.algorithms.ompl_planner",
@@ -50,6 +52,10 @@ _EXPORTS = {
     "TrackingSettings": "auvopt.sim",
     # the scriptable experiments API
     "Budget": "auvopt.experiments.runner",
+    "WithinBudget": "auvopt.planning.effort",
+    "make_algorithm": "auvopt.experiments.registry",
+    "ALGORITHM_DEFAULTS": "auvopt.experiments.registry",
+    "ALPHA": "auvopt.experiments.stats",
     "compare": "auvopt.experiments.runner",
     "CompareResult": "auvopt.experiments.runner",
     "plan": "auvopt.experiments.runner",
@@ -57,6 +63,7 @@ _EXPORTS = {
     "study": "auvopt.experiments.study",
     "Setting": "auvopt.experiments.study",
     "StudyResult": "auvopt.experiments.study",
+    "summary_table": "auvopt.experiments.study",
     "summary_rows": "auvopt.experiments.tables",
     "markdown_table": "auvopt.experiments.tables",
     "write_comparison": "auvopt.experiments.compare_report",
@@ -75,6 +82,8 @@ __all__ = [
     "CurrentField",
     "Hybrid",
     "ImprovedSPSO",
+    "ImprovedSPSOParams",
+    "MOPSO",
     "find_routes",
     "load_scenario",
     "OMPLPlanner",
@@ -96,6 +105,10 @@ __all__ = [
     "TrackingReport",
     "TrackingSettings",
     "Budget",
+    "WithinBudget",
+    "make_algorithm",
+    "ALGORITHM_DEFAULTS",
+    "ALPHA",
     "compare",
     "CompareResult",
     "plan",
@@ -103,6 +116,7 @@ __all__ = [
     "study",
     "Setting",
     "StudyResult",
+    "summary_table",
     "summary_rows",
     "markdown_table",
     "write_comparison",
@@ -127,16 +141,19 @@ def __dir__():
 
 
 if TYPE_CHECKING:
-    from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+    from auvopt.algorithms import MOPSO, PSO, SPSO2011, Hybrid, ImprovedSPSO, ImprovedSPSOParams
     from auvopt.algorithms.ompl_planner import OMPLPlanner
     from auvopt.experiments.compare_report import write_comparison
     from auvopt.experiments.figures import tracking_figures
     from auvopt.experiments.plan_figures import convergence_figure, paths_figure
+    from auvopt.experiments.registry import ALGORITHM_DEFAULTS, make_algorithm
     from auvopt.experiments.robustness import RobustnessOptions, robustness
     from auvopt.experiments.runner import Budget, CompareResult, PlanResult, compare, plan
-    from auvopt.experiments.study import Setting, StudyResult, study
+    from auvopt.experiments.stats import ALPHA
+    from auvopt.experiments.study import Setting, StudyResult, study, summary_table
     from auvopt.experiments.tables import markdown_table, summary_rows
     from auvopt.planning.current import CurrentField
+    from auvopt.planning.effort import WithinBudget
     from auvopt.planning.generate import SceneOptions, generate_scene
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport

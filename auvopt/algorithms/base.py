@@ -149,6 +149,15 @@ class SwarmAlgorithm(Algorithm):
                 f"{type(self).__name__} is single-objective; "
                 f"the problem has {problem.n_obj} objectives"
             )
+        self._set_bounds(problem)
+        self._X = self._V = self._P = self._PF = self._PCV = None
+        self._pending = None
+        self._best = 0
+        self._cmp = Comparison(self.params.constraints)
+        self._archive = DebArchive()
+
+    def _set_bounds(self, problem):
+        """``self.xl``, ``self.xu``: the problem's bounds, checked finite with ``xl < xu``."""
         xl, xu = problem.bounds()
         if xl is None or xu is None:
             raise ValueError(f"{type(self).__name__} needs a problem with finite bounds xl, xu")
@@ -161,11 +170,6 @@ class SwarmAlgorithm(Algorithm):
                 f"{type(self).__name__} needs finite bounds with xl < xu on every axis"
             )
         self.xl, self.xu = xl.copy(), xu.copy()
-        self._X = self._V = self._P = self._PF = self._PCV = None
-        self._pending = None
-        self._best = 0
-        self._cmp = Comparison(self.params.constraints)
-        self._archive = DebArchive()
 
     def _initialize_infill(self):
         M, D = self.pop_size, self.problem.n_var

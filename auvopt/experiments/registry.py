@@ -16,12 +16,13 @@ from pymoo.algorithms.soo.nonconvex.ga import GA
 from pymoo.algorithms.soo.nonconvex.pso import PSO as PymooPSO
 from pymoo.core.algorithm import Algorithm
 
-from auvopt.algorithms import PSO, SPSO2011, Hybrid, ImprovedSPSO
+from auvopt.algorithms import MOPSO, PSO, SPSO2011, Hybrid, ImprovedSPSO
 from auvopt.algorithms.ompl_planner import OMPLBITstar, OMPLInformedRRTstar, OMPLRRTConnect
 from auvopt.experiments.ablations import LinePolish
 
 __all__ = [
     "ABLATIONS",
+    "ALGORITHM_DEFAULTS",
     "ALGORITHMS",
     "COMPARE_ALGORITHMS",
     "DEFAULTS",
@@ -46,9 +47,12 @@ ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "ompl-rrtconnect": OMPLRRTConnect,
     "ompl-bitstar": OMPLBITstar,
     "ompl-informed-rrtstar": OMPLInformedRRTstar,
+    "mopso": MOPSO,
 }
 """Name -> pymoo Algorithm class (or factory); every one takes ``pop_size`` (CMA-ES as its
-population; OMPL's planners ignore it and run for their ``time_limit``, default 1 s)."""
+population; OMPL's planners ignore it and run for their ``time_limit``, default 1 s).  ``mopso``
+is multi-objective (for the ``"multi"`` form; on a single-objective problem it is a constricted
+PSO led by the best point), so it is not among :data:`COMPARE_ALGORITHMS`."""
 
 DEFAULTS = {
     "hybrid": "auvopt's: OMPL roadmap routes, improved-spso's re-tuned defaults, then the polish",
@@ -64,8 +68,12 @@ DEFAULTS = {
     "ompl-rrtconnect": "OMPL 2's RRTConnect, auvopt's exact validity, 1 s",
     "ompl-bitstar": "OMPL 2's BITstar, auvopt's exact validity, 1 s",
     "ompl-informed-rrtstar": "OMPL 2's InformedRRTstar, auvopt's exact validity, 1 s",
+    "mopso": "SMPSO's (Nebro et al. 2009): w = 0.1, c1, c2 ~ U(1.5, 2.5), archive 100",
 }
 """Where each planner's default parameters come from (for tables and notebooks)."""
+
+ALGORITHM_DEFAULTS = DEFAULTS
+""":data:`DEFAULTS` under the name ``import auvopt`` exports (``auvopt.ALGORITHM_DEFAULTS``)."""
 
 ABLATIONS = {
     "line+polish (no swarm)": "line-polish",

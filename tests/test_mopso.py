@@ -148,13 +148,17 @@ class Infeasible(Problem):
 
 
 def test_without_a_feasible_point_the_archive_holds_the_least_violating():
-    res = minimize(Infeasible(), MOPSO(pop_size=20), WithinBudget(2_000), seed=1)
-    archive = res.algorithm.opt
-    CV = archive.get("CV")[:, 0]
-    every = res.algorithm.pop.get("CV")[:, 0]
-    assert CV.min() == pytest.approx(CV.max())
-    assert CV.min() <= every.min()
+    res = minimize(Infeasible(), MOPSO(pop_size=20, archive_size=15), WithinBudget(2_000), seed=1)
+    algo = res.algorithm
+    CV = algo.opt.get("CV")[:, 0]
+    assert len(CV) == 15
+    assert np.all(np.diff(CV) >= 0.0)  # ranked by violation
+    np.testing.assert_array_equal(algo._crowding, -CV)
+    # the archive holds the smallest violation any personal best reached
+    pbest = algo.pop.get("CV")[:, 0]
+    assert pbest.min() >= CV.min()
     assert CV.min() == pytest.approx(1.0, abs=0.05)  # the swarm closed in on x = 0
+    assert res.X is None  # nothing feasible to return
 
 
 def test_single_objective_problem_keeps_the_best_point():

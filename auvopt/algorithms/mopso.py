@@ -24,7 +24,12 @@ Constraints (the ``"multi"`` form of :class:`~auvopt.planning.problem.AUVPathPro
 ``G <= 0``) are handled by Deb's constrained domination: a feasible point (``CV <= tol``) dominates
 an infeasible one, of two infeasible points the smaller violation dominates (equal violations
 compare by Pareto dominance), two feasible points compare by Pareto dominance.  The archive holds
-the feasible non-dominated points, or the least-violating ones while none is feasible.
+the feasible non-dominated points; while no point is feasible it holds the ``archive_size``
+least-violating ones instead and the leader tournament prefers the smaller violation (auvopt's
+addition, the feasibility-first ranking of pymoo's survival: under pure constrained domination
+the archive would shrink to the single least-violating point and the whole swarm would follow
+it; on the path problem this raised the share of runs that end feasible,
+[formulas §5](../reference/formulas.md#spec-5-mopso)).
 
 Positions and velocities live in the normalised space ``[0, 1]^D`` (the same algorithm in the
 problem's units: every term scales with ``ub - lb``).  ``self.pop`` holds the personal bests,
@@ -306,20 +311,32 @@ class MOPSO(SwarmAlgorithm):
         return np.where(np.isnan(F), np.inf, F), np.where(np.isnan(CV), np.inf, CV)
 
     def _update_leaders(self, candidates):
-        """The archive: the non-dominated ``candidates``, truncated by crowding distance."""
+        """The archive from ``candidates`` (the old archive and the new positions).
+
+        With a feasible candidate: the non-dominated ones, truncated by crowding distance, each
+        ranked for the leader tournament by its crowding distance.  Without: the
+        ``archive_size`` least-violating distinct ones, ranked by their violation.
+        """
         F, CV = self._objectives(candidates)
-        front = candidates[nondominated(F, CV)]
-        if len(front) > self.params.archive_size:
-            front = self._survival.do(
-                self.problem,
-                front,
-                n_survive=self.params.archive_size,
-                random_state=self.random_state,
-            )
+        if np.any(CV <= FEASIBILITY_TOL):
+            front = candidates[nondominated(F, CV)]
+            if len(front) > self.params.archive_size:
+                front = self._survival.do(
+                    self.problem,
+                    front,
+                    n_survive=self.params.archive_size,
+                    random_state=self.random_state,
+                )
+            LF = np.atleast_2d(np.asarray(front.get("F"), dtype=float))
+            rank = calc_crowding_distance(LF) if len(LF) > 2 else np.full(len(LF), np.inf)
+        else:
+            _, first = np.unique(F, axis=0, return_index=True)
+            first = np.sort(first)
+            order = first[np.argsort(CV[first], kind="stable")][: self.params.archive_size]
+            front, rank = candidates[order], -CV[order]
         self.leaders = front
         self._LX = to_unit(np.atleast_2d(front.get("X")), self.xl, self.xu)
-        LF = np.atleast_2d(np.asarray(front.get("F"), dtype=float))
-        self._crowding = calc_crowding_distance(LF) if len(LF) > 2 else np.full(len(LF), np.inf)
+        self._crowding = rank
 
     def _mutate(self, X):
         """pymoo's polynomial mutation of the turbulence rows (problem space, then back)."""

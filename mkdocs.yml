@@ -46,6 +46,7 @@ nav:
       - Track (verify) a path: guide/track.md
       - Compare planners: guide/compare.md
       - Parameter studies: guide/study.md
+      - Multi-objective planning: guide/multi-objective.md
       - Benchmarks: guide/bench.md
       - Interactive 3D view: guide/view.md
   - Formulas and specification: reference/formulas.md

@@ -61,3 +61,31 @@ def test_notebook_runs_in_quick_mode(path, tmp_path, monkeypatch):
             images = [o for o in cell.outputs if "image/png" in o.get("data", {})]
             assert images, f"figure cell yielded no image:\n{cell.source[:200]}"
     assert figure_cells >= 2
+
+
+PUBLIC_ONLY = ("pareto_comparison", "parameter_study", "reproduce_paper")
+AUVOPT_IMPORT = re.compile(r"^\s*(?:from\s+(auvopt[\w.]*)\s+import|import\s+(auvopt[\w.]*))", re.M)
+
+
+@pytest.mark.parametrize("stem", PUBLIC_ONLY)
+def test_notebook_imports_only_public_names(stem):
+    """The notebooks are written against the public API: ``import auvopt`` / ``from auvopt import
+    ...`` and the ``auvopt.viz`` module, never an internal module."""
+    nb = nbformat.read(NOTEBOOKS[[p.stem for p in NOTEBOOKS].index(stem)], as_version=4)
+    modules = {
+        m.group(1) or m.group(2)
+        for cell in nb.cells
+        if cell.cell_type == "code"
+        for m in AUVOPT_IMPORT.finditer(cell.source)
+    }
+    assert "auvopt" in modules
+    assert modules <= {"auvopt", "auvopt.viz"}, sorted(modules - {"auvopt", "auvopt.viz"})
+    import auvopt
+
+    names = set()
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            for line in re.findall(r"^from auvopt import (.+)$", cell.source, re.M):
+                names |= {n.strip() for n in line.split(",")}
+            names |= set(re.findall(r"\bauvopt\.(\w+)", cell.source)) - {"viz"}
+    assert names and names <= set(auvopt.__all__), sorted(names - set(auvopt.__all__))

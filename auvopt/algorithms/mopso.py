@@ -1,7 +1,7 @@
 """A multi-objective particle swarm: SMPSO (Nebro et al. 2009), a pymoo algorithm.
 
 The swarm of the OMOPSO family (Sierra and Coello Coello 2005) as SMPSO refined it, with the
-update equations of [formulas §5](../reference/formulas.md#spec-5-mopso):
+update equations of §5 (MOPSO):
 
 - an external archive (the *leaders*) of the non-dominated solutions found so far, at most
   ``archive_size`` of them; when it overflows it is truncated by crowding distance with pymoo's
@@ -28,8 +28,8 @@ the feasible non-dominated points; while no point is feasible it holds the ``arc
 least-violating ones instead and the leader tournament prefers the smaller violation (auvopt's
 addition, the feasibility-first ranking of pymoo's survival: under pure constrained domination
 the archive would shrink to the single least-violating point and the whole swarm would follow
-it; on the path problem this raised the share of runs that end feasible,
-[formulas §5](../reference/formulas.md#spec-5-mopso)).
+it; on the path problem this raised the share of runs that end feasible, see
+``docs/guide/multi-objective.md``).
 
 Positions and velocities live in the normalised space ``[0, 1]^D`` (the same algorithm in the
 problem's units: every term scales with ``ub - lb``).  ``self.pop`` holds the personal bests,
@@ -124,7 +124,7 @@ def constriction(phi):
     As published (Nebro et al. 2009, eq. 3) and as in the authors' jMetal code: without the
     absolute value of Clerc and Kennedy's coefficient, so ``chi`` is negative (between -1 and
     -0.38 for ``phi`` in ``(4, 5]``) and such a particle is thrown back across its position;
-    [formulas §5](../reference/formulas.md#spec-5-mopso) gives the measured effect.
+    ``docs/guide/multi-objective.md`` gives the measured effect.
     """
     phi = np.asarray(phi, dtype=float)
     root = np.sqrt(np.maximum(phi * phi - 4.0 * phi, 0.0))

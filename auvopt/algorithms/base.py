@@ -258,11 +258,17 @@ class SwarmAlgorithm(Algorithm):
         return np.clip(X, self.xl, self.xu)
 
     def _fitness(self, infills):
-        """Objective and total violation of the evaluated infills; NaN counts as +inf.
+        """Objective and total violation of the evaluated infills; NaN counts as +inf."""
+        F, CV = self._objectives(infills)
+        return F[:, 0], CV
+
+    def _objectives(self, infills):
+        """Objectives ``(M, n_obj)`` and total violations ``(M,)`` of the evaluated infills; NaN
+        counts as +inf.
 
         pymoo's CV of an unconstrained problem is 0, so it is only read when there are constraints.
         """
-        F = np.asarray(infills.get("F"), dtype=float)[:, 0]
+        F = np.asarray(infills.get("F"), dtype=float)
         if self.problem.n_ieq_constr + self.problem.n_eq_constr > 0:
             CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
         else:

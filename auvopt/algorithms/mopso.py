@@ -234,7 +234,6 @@ class MOPSO(SwarmAlgorithm):
         self._set_bounds(problem)
         self._X = self._V = self._P = self._PF = self._PCV = self._pending = None
         p = self.params
-        self.w = p.w
         self._mutation = PM(prob=1.0, prob_var=p.mutation_prob_var, eta=p.eta_m)
         self._survival = RankAndCrowding(crowding_func="pcd")
         self._mutated = (
@@ -244,16 +243,6 @@ class MOPSO(SwarmAlgorithm):
         )
         self.leaders = None
         self._LX = self._crowding = None
-
-    def _initialize_infill(self):
-        M = self.pop_size
-        X = (
-            self.random_state.random((M, self.problem.n_var))
-            if self.sampling is None
-            else (to_unit(self._initial_positions(M), self.xl, self.xu))
-        )
-        self._pending = (X, np.zeros_like(X))
-        return self._new_infills(X)
 
     def _initialize_advance(self, infills=None, **kwargs):
         F, CV = self._objectives(infills)
@@ -301,14 +290,13 @@ class MOPSO(SwarmAlgorithm):
 
     # -- helpers -------------------------------------------------------------------------------
 
-    def _objectives(self, infills):
-        """Objectives ``(M, n_obj)`` and total violations ``(M,)``; NaN counts as +inf."""
-        F = np.asarray(infills.get("F"), dtype=float)
-        if self.problem.n_ieq_constr + self.problem.n_eq_constr > 0:
-            CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
-        else:
-            CV = np.zeros(len(F))
-        return np.where(np.isnan(F), np.inf, F), np.where(np.isnan(CV), np.inf, CV)
+    def _initial_velocity(self, X):
+        return np.zeros_like(X)
+
+    def _coefficients(self, tau):
+        """For the display: ``w`` and the means of the ``c1``, ``c2`` distributions."""
+        p = self.params
+        return p.w, (p.c1_min + p.c1_max) / 2, (p.c2_min + p.c2_max) / 2
 
     def _update_leaders(self, candidates):
         """The archive from ``candidates`` (the old archive and the new positions).

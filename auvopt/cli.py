@@ -170,7 +170,8 @@ def cmd_plan(args) -> int:
         )
     )
     if rep.time is not None:
-        print(f"  travel time {rep.time:.1f} s at 1.5 m/s through the water (scenario current)")
+        water = "the scenario's current" if scenario.current is not None else "still water"
+        print(f"  travel time {rep.time:.1f} s at 1.5 m/s through the water ({water})")
     print("  wrote " + ", ".join(str(p) for p in out.destinations))
     if not rep.feasible:
         print(

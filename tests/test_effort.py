@@ -54,10 +54,12 @@ def test_pymoo_cmaes_overruns_without_the_cap():
     assert raw.algorithm.evaluator.n_eval > 1010 >= capped.algorithm.evaluator.n_eval
 
 
-@pytest.mark.parametrize("budget", [3000, 30000])
-def test_hybrid_counts_the_polish_work_within_the_budget(budget):
+@pytest.mark.parametrize(
+    "budget, hessian", [(3000, "exact"), (3000, "limited-memory"), (30000, "limited-memory")]
+)
+def test_hybrid_counts_the_polish_work_within_the_budget(budget, hessian):
     p = AUVPathProblem(load_scenario("space1"))
-    res = minimize(p, Hybrid(), ("n_evals", budget), seed=1)
+    res = minimize(p, Hybrid(polish_hessian=hessian), ("n_evals", budget), seed=1)
     algo = res.algorithm
     work = sum(r.work for r in algo.data["polish"])
     assert algo.data["polish_work"] == work
@@ -68,8 +70,14 @@ def test_hybrid_counts_the_polish_work_within_the_budget(budget):
     assert algo.evaluator.n_eval == (
         algo.data["global_evals"] + algo.data["ranking_evals"] + work + 1
     )
-    if budget == 3000:  # 1,500 cannot give every start 6 IPOPT iterations a round: the best one
+    hessians = sum(r.nlp_calls["n_call_nlp_hess_l"] for r in algo.data["polish"])
+    assert (hessians > 0) == (hessian == "exact")
+    if budget == 3000 and hessian == "exact":
+        # 1,500 cannot give every start 6 IPOPT iterations a round at 15 + 1 + 120 + 3 a
+        # Hessian iteration: the best one only
         assert len(algo.data["candidates"]) == 1
+    elif budget == 3000:  # without Hessians an iteration costs 19: more starts fit
+        assert len(algo.data["candidates"]) > 1
     else:
         assert work > sum(r.n_evals for r in algo.data["polish"]) > 0
     rep = p.report(res.X)
@@ -80,4 +88,6 @@ def test_hybrid_rejects_a_bad_polish_share():
     for bad in (0, 1, 1.5, True, "half"):
         with pytest.raises(ValueError, match="polish_share"):
             Hybrid(polish_share=bad)
+    with pytest.raises(ValueError, match="polish_hessian"):
+        Hybrid(polish_hessian="bfgs")
     assert np.isclose(Hybrid(polish_share=0.25).polish_share, 0.25)

@@ -32,7 +32,7 @@ from auvopt.algorithms.base import BatchEvaluator
 from auvopt.algorithms.common import check_pymoo_kwargs, deb_rank
 from auvopt.planning.effort import WithinBudget
 from auvopt.planning.geometry import FEASIBILITY_TOL
-from auvopt.planning.polish import polish, polish_eval_cap
+from auvopt.planning.polish import HESSIANS, polish, polish_eval_cap
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x
 from auvopt.planning.sampling import RoadmapSampling
@@ -122,6 +122,7 @@ class Hybrid(Algorithm):
         polish_share: float = 0.5,
         roadmap: RoadmapSettings | bool = True,
         route_starts: int = 2,
+        polish_hessian: str = "limited-memory",
         **kwargs,
     ):
         check_pymoo_kwargs(type(self).__name__, kwargs)
@@ -141,6 +142,10 @@ class Hybrid(Algorithm):
             raise ValueError(f"polish_share = {polish_share!r}: must be a number in (0, 1)")
         if not isinstance(route_starts, int) or route_starts < 0:
             raise ValueError(f"route_starts = {route_starts!r}: must be an integer >= 0")
+        if polish_hessian not in HESSIANS:
+            raise ValueError(
+                f"polish_hessian = {polish_hessian!r}: must be one of {', '.join(HESSIANS)}"
+            )
         if roadmap is True:
             roadmap = RoadmapSettings()
         if roadmap is not False and not isinstance(roadmap, RoadmapSettings):
@@ -159,6 +164,7 @@ class Hybrid(Algorithm):
         self.polish_share = float(polish_share)
         self.roadmap = roadmap or None
         self.route_starts = route_starts if self.roadmap else 0
+        self.polish_hessian = polish_hessian
         self.routes: list[np.ndarray] = []
         self.n_max_evals = None
         self.inner = None
@@ -177,6 +183,7 @@ class Hybrid(Algorithm):
             "polish_share": self.polish_share,
             "roadmap": None if self.roadmap is None else dataclasses.asdict(self.roadmap),
             "route_starts": self.route_starts,
+            "polish_hessian": self.polish_hessian,
         }
 
     def polish_budget(self, n_evals: int | None = None) -> int:
@@ -334,9 +341,7 @@ class Hybrid(Algorithm):
         each (Deb's rules; counted) and only the best that fit are kept (at least one)."""
         if self.n_max_evals is None or len(starts) <= 1:
             return starts
-        n_var = self.problem.n_var
-        per_iter = ITERATION_COST + (n_var + 1) + n_var * (n_var + 1) // 2
-        per_call = MIN_POLISH_ITERATIONS * self.polish_rounds * per_iter
+        per_call = MIN_POLISH_ITERATIONS * self.polish_rounds * self._iteration_work()
         left = self.n_max_evals - self.evaluator.n_eval - len(starts)
         k = max(1, min(len(starts), left // per_call - 1))  # - 1: the refinement
         if k == len(starts):
@@ -351,17 +356,22 @@ class Hybrid(Algorithm):
     def _budgeted_polish(self, x, tol, calls_left):
         """Polish ``x`` within an equal share of the work left among ``calls_left`` calls
         (counted in ``evaluator.n_eval``); None if it does not fit."""
-        n_var = self.problem.n_var
         exact = polish_eval_cap(self.polish_rounds) + 1  # + the final re-evaluation
         max_iter = 100
         if self.n_max_evals is not None:
             left = (self.n_max_evals - self.evaluator.n_eval) // calls_left - exact
-            per_iter = ITERATION_COST + (n_var + 1) + n_var * (n_var + 1) // 2
-            max_iter = min(max_iter, left // (self.polish_rounds * per_iter))
+            max_iter = min(max_iter, left // (self.polish_rounds * self._iteration_work()))
             if max_iter < 1:
                 return None
         while True:
-            r = polish(self.problem, x, rounds=self.polish_rounds, tol=tol, max_iter=int(max_iter))
+            r = polish(
+                self.problem,
+                x,
+                rounds=self.polish_rounds,
+                tol=tol,
+                max_iter=int(max_iter),
+                hessian=self.polish_hessian,
+            )
             if self.n_max_evals is None or r.work <= left + exact - 1:
                 break
             max_iter //= 2  # overran (line searches, restoration): discard, retry shorter
@@ -370,12 +380,20 @@ class Hybrid(Algorithm):
         self.evaluator.n_eval += r.work
         return r
 
+    def _iteration_work(self) -> int:
+        """Worst-case equivalent evaluations of one IPOPT iteration (:mod:`~auvopt.planning.effort`):
+        :data:`ITERATION_COST` points, a gradient, and a Hessian unless it is approximated."""
+        n_var = self.problem.n_var
+        hess = n_var * (n_var + 1) // 2 if self.polish_hessian == "exact" else 0
+        return ITERATION_COST + (n_var + 1) + hess
+
     def _set_optimum(self):
         pass
 
 
 def line_starts(problem: AUVPathProblem, count: int) -> np.ndarray:
-    """``count`` deterministic starts near the straight line start -> goal, ``(count, 3n)``.
+    """``count`` deterministic starts near the straight line start -> goal, ``(count, 3n)`` in
+    the problem's encoding.
 
     The waypoints are evenly spaced on the line and shifted sideways (horizontally, perpendicular
     to the line) by ``+1 %, -1 %, +2 %, -2 %, …`` of ``L_SE``, and 0.1 % of ``L_SE`` deeper, so
@@ -391,6 +409,6 @@ def line_starts(problem: AUVPathProblem, count: int) -> np.ndarray:
     side = side / norm if norm > 0 else np.array([0.0, 1.0, 0.0])
     shifts = [(1 + k // 2) * 0.01 * problem.L_SE * (1 if k % 2 == 0 else -1) for k in range(count)]
     X = np.array(
-        [(line + s * side + 1e-3 * problem.L_SE * np.array([0, 0, 1])).ravel() for s in shifts]
+        [problem.encode(line + s * side + 1e-3 * problem.L_SE * np.array([0, 0, 1])) for s in shifts]
     )
     return np.clip(X.reshape(count, problem.n_var), problem.xl, problem.xu)

@@ -54,6 +54,7 @@ path and it.  Everything is deterministic (no random numbers).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -65,7 +66,10 @@ from auvopt.planning.effort import NLP_COUNTERS, nlp_equivalent_evals
 from auvopt.planning.geometry import FEASIBILITY_TOL, box_inside_length, segment_box_closest
 from auvopt.planning.problem import AUVPathProblem, PathReport
 
-__all__ = ["PolishResult", "nlp_constraints", "polish", "polish_eval_cap"]
+__all__ = ["HESSIANS", "PolishResult", "nlp_constraints", "polish", "polish_eval_cap"]
+
+HESSIANS = ("exact", "limited-memory")
+"""The Hessians :func:`polish` can give IPOPT (its ``hessian_approximation`` option)."""
 
 _EPS_LENGTH = 1e-6
 """ε_L (m) of the smooth segment length."""
@@ -115,9 +119,10 @@ class PolishResult:
 def polish_eval_cap(rounds: int = 3) -> int:
     """Upper bound on :attr:`PolishResult.n_evals` for ``polish(..., rounds=rounds)``.
 
-    The input, per round the NLP solution and its line search, and the final report.
+    The input, per round the NLP solution and its line search, the final report, and for an
+    encoding other than the absolute one the check of the encoded result.
     """
-    return 2 + rounds * (1 + len(_LINE_SEARCH))
+    return 3 + rounds * (1 + len(_LINE_SEARCH))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -154,8 +159,12 @@ def _build_nlp(
     tol: float,
     seabed_samples: int = 16,
     seabed_slack: float = 0.5,
+    hessian: str = "exact",
+    corridor=None,
 ) -> _NLP:
-    """The CasADi/IPOPT NLP of the module docstring for ``problem`` (box planes as parameters)."""
+    """The CasADi/IPOPT NLP of the module docstring for ``problem`` (box planes as parameters);
+    with a ``corridor``, ``xl <= (t_i · (P_i − O_i), n_i · (P_i − O_i)) <= xu`` on every free
+    waypoint's horizontal offsets from its station (:mod:`auvopt.planning.encoding`)."""
     sc = problem.scenario
     n = problem.n_waypoints
     n_seg = n + 1
@@ -218,6 +227,13 @@ def _build_nlp(
                 lbg.append(obstacle_slack)
                 ubg.append(ca.inf)
 
+    if corridor is not None:
+        for i in range(n):
+            rel = pts[i + 1][:2] - ca.DM(corridor.origin[i, :2])
+            g += [ca.dot(ca.DM(corridor.t[i]), rel), ca.dot(ca.DM(corridor.nrm[i]), rel)]
+            lbg += [corridor.xl[3 * i], corridor.xl[3 * i + 1]]
+            ubg += [corridor.xu[3 * i], corridor.xu[3 * i + 1]]
+
     hz = problem._hazards
     if hz is not None:
         bed = ca.interpolant("auvopt_seabed", "linear", [hz.gx, hz.gy], hz.gd.ravel(order="F"))
@@ -242,6 +258,7 @@ def _build_nlp(
         "ipopt.acceptable_tol": 100.0 * float(tol),
         "ipopt.acceptable_iter": 3,
         "ipopt.mu_init": _MU_INIT,
+        "ipopt.hessian_approximation": hessian,
     }
     solver = ca.nlpsol("auvopt_polish", "ipopt", nlp, opts)
     constraints = ca.Function("auvopt_polish_g", [x, params], [g_all])
@@ -258,7 +275,12 @@ def _nlp_for(
     tol=1e-6,
     seabed_samples=16,
     seabed_slack=0.5,
+    hessian="exact",
+    corridor=None,
 ) -> _NLP:
+    shape = None
+    if corridor is not None:
+        shape = tuple(a.tobytes() for a in (corridor.origin, corridor.t, corridor.xl, corridor.xu))
     key = (
         problem.scenario,
         problem.weights,
@@ -270,6 +292,8 @@ def _nlp_for(
         float(tol),
         int(seabed_samples),
         float(seabed_slack),
+        hessian,
+        shape,
     )
     nlp = _CACHE.get(key)
     if nlp is None:
@@ -283,6 +307,8 @@ def _nlp_for(
             tol,
             seabed_samples,
             seabed_slack,
+            hessian,
+            corridor,
         )
         _CACHE[key] = nlp
     return nlp
@@ -484,6 +510,7 @@ def polish(
     boundary_margin: float | None = None,
     seabed_samples: int = 16,
     seabed_slack: float = 0.5,
+    hessian: str = "exact",
 ) -> PolishResult:
     """Refine the path ``x`` locally with IPOPT and keep the result only if it is exactly better.
 
@@ -521,6 +548,12 @@ def polish(
     seabed_slack
         Extra altitude (m) the NLP keeps above ``min_altitude`` at those points (and extra depth
         below ``min_depth``), so that the seabed between samples rarely cuts the exact margin.
+    hessian
+        IPOPT's ``hessian_approximation``: ``"exact"`` (CasADi's Hessian of the Lagrangian, by
+        automatic differentiation) or ``"limited-memory"`` (IPOPT's L-BFGS update from the
+        gradients; no Hessian is evaluated, so an iteration costs ``n_var (n_var + 1) / 2``
+        fewer equivalent evaluations in :mod:`auvopt.planning.effort`'s currency, at a slower
+        final convergence).
 
     Returns
     -------
@@ -551,10 +584,51 @@ def polish(
         raise ValueError(f"seabed_samples = {seabed_samples!r}: must be an integer >= 1")
     if not (isinstance(seabed_slack, (int, float)) and 0 <= seabed_slack < math.inf):
         raise ValueError(f"seabed_slack = {seabed_slack!r}: must be a finite number >= 0")
+    if hessian not in HESSIANS:
+        raise ValueError(f"hessian = {hessian!r}: must be one of {', '.join(HESSIANS)}")
     if boundary_margin is None:
         boundary_margin = problem.scenario.safety_margin
     if not (isinstance(boundary_margin, (int, float)) and 0 <= boundary_margin < math.inf):
         raise ValueError(f"boundary_margin = {boundary_margin!r}: must be a finite number >= 0")
+    options = dict(
+        rounds=rounds,
+        max_iter=max_iter,
+        obstacle_slack=obstacle_slack,
+        angle_slack=angle_slack,
+        eps_angle=eps_angle,
+        sphere_slots=sphere_slots,
+        tol=tol,
+        boundary_margin=boundary_margin,
+        seabed_samples=seabed_samples,
+        seabed_slack=seabed_slack,
+        hessian=hessian,
+    )
+    if problem.encoding.name == "absolute":
+        return _solve(problem, x0, t0, None, **options)
+    return _polish_encoded(problem, x0, t0, **options)
+
+
+def _solve(
+    problem: AUVPathProblem,
+    x0: np.ndarray,
+    t0: float,
+    corridor,
+    *,
+    rounds,
+    max_iter,
+    obstacle_slack,
+    angle_slack,
+    eps_angle,
+    sphere_slots,
+    tol,
+    boundary_margin,
+    seabed_samples,
+    seabed_slack,
+    hessian,
+) -> PolishResult:
+    """The rounds of NLP solves and exact checks of :func:`polish`, on an absolute ``problem``;
+    ``corridor`` (a :class:`~auvopt.planning.encoding.CorridorEncoding` or None) adds its
+    offset bounds to the NLP as linear constraints on the waypoints."""
     nlp = _nlp_for(
         problem,
         obstacle_slack,
@@ -565,6 +639,8 @@ def polish(
         tol,
         seabed_samples,
         seabed_slack,
+        hessian,
+        corridor,
     )
     inset = np.minimum(boundary_margin, 0.25 * (problem.xu - problem.xl))
     xl, xu = problem.xl + inset, problem.xu - inset
@@ -628,4 +704,36 @@ def polish(
         time_s=time.perf_counter() - t0,
         input_report=input_report,
         nlp_calls=calls,
+    )
+
+
+def _polish_encoded(problem: AUVPathProblem, x0: np.ndarray, t0: float, **options) -> PolishResult:
+    """:func:`polish` for an encoding other than the absolute one (the corridor's offsets).
+
+    The NLP's variables are waypoint coordinates, so the path is polished in
+    :meth:`AUVPathProblem.absolute` with the corridor's offset bounds as linear constraints
+    (every NLP solution is then exactly representable) and the result encoded back
+    (``problem.encode``); the encoded result is judged
+    by the exact evaluation in ``problem``'s own encoding and kept only if it is feasible and
+    strictly better than the input, as in the absolute case."""
+    flat = problem.absolute()
+    inner = _solve(flat, problem.decode(x0)[1:-1].ravel(), t0, problem.encoding, **options)
+    input_report = inner.input_report  # the same path: decode(x0)
+    x, report, n_evals = x0, input_report, inner.n_evals
+    if inner.improved:
+        cand = problem.encode(flat.decode(inner.x))
+        cand_report = problem.report(cand)
+        n_evals += 1
+        if cand_report.feasible and _better(
+            cand_report.F, cand_report.V, input_report.F, input_report.V
+        ):
+            x, report = cand, cand_report
+    return dataclasses.replace(
+        inner,
+        x=np.array(x, dtype=float),
+        report=report,
+        improved=x is not x0,
+        n_evals=n_evals,
+        time_s=time.perf_counter() - t0,
+        input_report=input_report,
     )

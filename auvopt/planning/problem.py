@@ -18,6 +18,7 @@ One class, three forms:
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -247,6 +248,20 @@ class AUVPathProblem(Problem):
         if P.shape != (n, 3):
             raise ValueError(f"waypoints have shape {P.shape}: expected ({n + 2}, 3) or ({n}, 3)")
         return self.encoding.encode(P)
+
+    def absolute(self) -> AUVPathProblem:
+        """This problem in the absolute encoding (§3: the waypoint coordinates themselves).
+
+        ``self`` if it is absolute already; otherwise a shallow copy that shares the scenario,
+        the obstacle arrays and the broad phase, with the absolute encoding's bounds.  Its
+        ``decode(x)`` of ``x = self.decode(y)[1:-1].ravel()`` is ``self.decode(y)``.
+        """
+        if self.encoding.name == "absolute":
+            return self
+        twin = copy.copy(self)
+        twin.encoding = AbsoluteEncoding(self.scenario, self.n_waypoints)
+        twin.xl, twin.xu = twin.encoding.xl, twin.encoding.xu
+        return twin
 
     # --- evaluation (§4) ----------------------------------------------------------------
     def terms(self, X) -> dict[str, np.ndarray]:

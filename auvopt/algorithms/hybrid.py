@@ -381,8 +381,9 @@ class Hybrid(Algorithm):
         return r
 
     def _iteration_work(self) -> int:
-        """Worst-case equivalent evaluations of one IPOPT iteration (:mod:`~auvopt.planning.effort`):
-        :data:`ITERATION_COST` points, a gradient, and a Hessian unless it is approximated."""
+        """Worst-case equivalent evaluations of one IPOPT iteration
+        (:mod:`~auvopt.planning.effort`): :data:`ITERATION_COST` points, a gradient, and a
+        Hessian unless it is approximated."""
         n_var = self.problem.n_var
         hess = n_var * (n_var + 1) // 2 if self.polish_hessian == "exact" else 0
         return ITERATION_COST + (n_var + 1) + hess
@@ -408,7 +409,6 @@ def line_starts(problem: AUVPathProblem, count: int) -> np.ndarray:
     norm = np.linalg.norm(side)
     side = side / norm if norm > 0 else np.array([0.0, 1.0, 0.0])
     shifts = [(1 + k // 2) * 0.01 * problem.L_SE * (1 if k % 2 == 0 else -1) for k in range(count)]
-    X = np.array(
-        [problem.encode(line + s * side + 1e-3 * problem.L_SE * np.array([0, 0, 1])) for s in shifts]
-    )
+    down = 1e-3 * problem.L_SE * np.array([0.0, 0.0, 1.0])
+    X = np.array([problem.encode(line + s * side + down) for s in shifts])
     return np.clip(X.reshape(count, problem.n_var), problem.xl, problem.xu)

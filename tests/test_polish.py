@@ -146,6 +146,49 @@ def test_polish_rejects_bad_input(problems):
         polish(p, line_starts(p, 1)[0], obstacle_slack=-1.0)
     with pytest.raises(ValueError):
         polish("space1", line_starts(p, 1)[0])
+    with pytest.raises(ValueError, match="hessian"):
+        polish(p, line_starts(p, 1)[0], hessian="bfgs")
+
+
+@pytest.mark.parametrize("name", ["space1", "forest"])
+def test_limited_memory_polish_evaluates_no_hessian_and_lands_near_the_exact_one(problems, name):
+    """IPOPT's L-BFGS Hessian: no Hessian call (so no Hessian work in the currency), a path as
+    safe as always (dense sampling), within 0.5 % of the exact-Hessian polish's fitness."""
+    p = problems[name]
+    x = line_starts(p, 1)[0]
+    exact, lbfgs = polish(p, x, hessian="exact"), polish(p, x, hessian="limited-memory")
+    _check_not_worse(p, x, lbfgs)
+    assert lbfgs.improved
+    assert lbfgs.nlp_calls["n_call_nlp_hess_l"] == 0 < exact.nlp_calls["n_call_nlp_hess_l"]
+    n_var = p.n_var
+    assert lbfgs.nlp_evals == max(
+        lbfgs.nlp_calls["n_call_nlp_f"], lbfgs.nlp_calls["n_call_nlp_g"]
+    ) + (n_var + 1) * max(lbfgs.nlp_calls["n_call_nlp_grad_f"], lbfgs.nlp_calls["n_call_nlp_jac_g"])
+    assert abs(lbfgs.report.F / exact.report.F - 1) < 5e-3
+
+
+def test_polish_of_a_corridor_problem_stays_in_its_encoding():
+    """The NLP works on waypoints; on a corridor problem the corridor's offset bounds are its
+    constraints, so the result is an exactly representable, better, feasible offset vector."""
+    p = AUVPathProblem("space2", encoding="corridor")
+    raw = minimize(p, ImprovedSPSO(pop_size=40), ("n_evals", 4000), seed=1)
+    assert p.report(raw.X).feasible
+    res = polish(p, raw.X)
+    _check_not_worse(p, raw.X, res)
+    assert res.improved and res.report.F < p.report(raw.X).F - 1e-3
+    # representable without clipping: encoding the decoded path gives the offsets back
+    np.testing.assert_allclose(p.encode(p.decode(res.x)), res.x, atol=1e-9)
+    # the same path judged in the absolute encoding
+    flat = p.absolute()
+    assert flat.report(p.decode(res.x)[1:-1].ravel()).F == pytest.approx(res.report.F, rel=1e-12)
+
+
+def test_line_starts_are_the_same_paths_in_every_encoding():
+    a = AUVPathProblem("space2")
+    c = AUVPathProblem("space2", encoding="corridor")
+    Wa = a.decode_population(line_starts(a, 3))
+    Wc = c.decode_population(line_starts(c, 3))
+    np.testing.assert_allclose(Wc, Wa, atol=1e-9)
 
 
 def test_hybrid_budget_result_and_seed_reproduce(problems):

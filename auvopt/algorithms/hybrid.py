@@ -88,6 +88,10 @@ class Hybrid(Algorithm):
         uniformly and the polish gets no route starts, as before the roadmap existed).
     route_starts
         How many of the converted routes (best first, Deb's rules) are polished (default 2).
+    polish_hessian
+        IPOPT's Hessian in every polish call (:data:`~auvopt.planning.polish.HESSIANS`):
+        ``"limited-memory"`` (default; L-BFGS, no Hessian work to pay, so a budget polishes
+        every start) or ``"exact"`` (CasADi's Hessian, as before this option existed).
 
     Budget, in equivalent evaluations (exact ones plus the NLP's, :mod:`auvopt.planning.effort`):
     with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``

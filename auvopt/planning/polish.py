@@ -37,8 +37,9 @@ Obstacle constraints:
 
 Surface and seabed (scenes with hazards only): ``z >= min_depth`` is a bound on every
 waypoint's z — z is linear along a segment, so the endpoints keep the whole segment deep enough;
-the seabed ``b(x, y)`` is a CasADi ``interpolant`` (``"linear"`` on the grid is bilinear, equal
-to :mod:`auvopt.planning.seabed`), and ``b(p) − z(p) >= min_altitude + seabed_slack`` at
+the seabed ``b(x, y)`` is a CasADi ``interpolant``, the smooth cubic B-spline through the grid's
+depths (:data:`_BED_INTERPOLANT`; the exact check uses the bilinear seabed of
+:mod:`auvopt.planning.seabed`), and ``b(p) − z(p) >= min_altitude + seabed_slack`` at
 ``seabed_samples`` evenly spaced points of every segment (its start included, the fixed start
 excluded).  Between samples the bilinear seabed may rise by more than the slack; the exact check
 then rejects the candidate like any other.
@@ -75,6 +76,12 @@ _EPS_LENGTH = 1e-6
 """ε_L (m) of the smooth segment length."""
 _EPS_HORIZONTAL = 1e-6
 """ε_h (m) of the smooth horizontal length in the pitch angle."""
+_BED_INTERPOLANT = "bspline"
+"""CasADi ``interpolant`` of the seabed inside the NLP: the cubic B-spline through the grid's
+depths.  The exact check's bilinear seabed has kinks along every grid line, where IPOPT's
+derivatives jump and its iterations stall (on the survey scene most polishes ended at the
+iteration limit with no improvement); the spline is C² and differs from the bilinear surface
+between the nodes by less than the grid's curvature allows, which ``seabed_slack`` absorbs."""
 _LINE_SEARCH = (0.5, 0.25, 0.125)
 """Step fractions tried, in one exact batch, when an NLP solution fails the exact check."""
 
@@ -236,7 +243,9 @@ def _build_nlp(
 
     hz = problem._hazards
     if hz is not None:
-        bed = ca.interpolant("auvopt_seabed", "linear", [hz.gx, hz.gy], hz.gd.ravel(order="F"))
+        bed = ca.interpolant(
+            "auvopt_seabed", _BED_INTERPOLANT, [hz.gx, hz.gy], hz.gd.ravel(order="F")
+        )
         samples = [
             pts[s_idx] + (k / seabed_samples) * seg[s_idx]
             for s_idx in range(n_seg)

@@ -626,6 +626,8 @@ def test_parameters_and_public_names():
             "fly_back": False,
             "fly_back_velocity": -0.5,
         },
+        "boundary": "clamp",
+        "perturb_best": 0,
     }
 
 

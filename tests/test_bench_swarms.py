@@ -11,7 +11,7 @@ from auvopt.benchmarks import constrained, convergence
 
 def test_constrained_section_statistics_match_the_runs():
     res = constrained.run(
-        problems=["g6"], planners=["pymoo-pso", "spso2011"], seeds=[1, 2, 3], n_evals=800
+        problems=["g6"], planners=["pymoo-pso", "spso2011 (general)"], seeds=[1, 2, 3], n_evals=800
     )
     cell = res["problems"]["g6"]
     assert cell["optimum"] == pytest.approx(-6961.81387558)
@@ -19,10 +19,10 @@ def test_constrained_section_statistics_match_the_runs():
     # the same three runs by hand
     fs = []
     for s in (1, 2, 3):
-        r = minimize(get_problem("g6"), SPSO2011(constraints="epsilon"), ("n_evals", 800), seed=s)
+        r = minimize(get_problem("g6"), SPSO2011.preset("general"), ("n_evals", 800), seed=s)
         if r.F is not None and r.CV[0] <= 0.0:
             fs.append(r.F[0])
-    row = rows["spso2011"]
+    row = rows["spso2011 (general)"]
     assert row["feasible"] == len(fs)
     if fs:
         assert row["median_f"] == pytest.approx(np.median(fs), rel=0, abs=0)
@@ -33,8 +33,8 @@ def test_constrained_section_statistics_match_the_runs():
         if ref is not None:
             assert row["no_worse_than_pso"] == (row["median_f"] <= ref)
     table = constrained.format_table(res)
-    assert "| spso2011 |" in table and "g6 (-6961.81)" in table
-    summary = res["summary"]["spso2011"]
+    assert "| spso2011 (general) |" in table and "g6 (-6961.81)" in table
+    summary = res["summary"]["spso2011 (general)"]
     assert ("g6" in summary["all_feasible"]) == (len(fs) == 3)
 
 

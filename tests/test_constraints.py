@@ -15,7 +15,7 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
 from auvopt.algorithms import PSO, SPSO2011, ImprovedSPSO
-from auvopt.algorithms.common import FEASIBILITY_TOL, deb_better
+from auvopt.algorithms.common import FEASIBILITY_TOL, confine_random, deb_better, perturb_best
 from auvopt.algorithms.constraints import (
     ConstraintHandling,
     epsilon_better,
@@ -265,3 +265,98 @@ def test_presets():
     assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
     with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):
         ImprovedSPSO.preset("paper")
+
+
+# ---------------------------------------------------------------------------------------------
+# Random confinement and the perturbation of the best (the general presets)
+# ---------------------------------------------------------------------------------------------
+
+GENERAL = {
+    "SPSO2011": lambda: SPSO2011.preset("general"),
+    "ImprovedSPSO": lambda: ImprovedSPSO.preset("general"),
+}
+
+
+def test_confine_random_against_the_definition():
+    rng = np.random.default_rng(3)
+    X_prev = rng.random((200, 5))
+    X = X_prev + rng.uniform(-1.5, 1.5, size=X_prev.shape)
+    V = rng.standard_normal(X.shape)
+    Xn, Vn = confine_random(X, V, X_prev, np.random.default_rng(4))
+    below, above = X < 0.0, X > 1.0
+    inside = ~(below | above)
+    assert below.any() and above.any() and inside.any()
+    # inside coordinates and their velocities untouched, the input not modified
+    assert np.array_equal(Xn[inside], X[inside]) and np.array_equal(Vn[inside], V[inside])
+    assert np.array_equal(X, X_prev + (X - X_prev))
+    # an outside coordinate lands between the bound it crossed and the previous coordinate
+    assert np.all((Xn[below] >= 0.0) & (Xn[below] <= X_prev[below]))
+    assert np.all((Xn[above] <= 1.0) & (Xn[above] >= X_prev[above]))
+    # its velocity is the step actually taken
+    assert np.allclose(Vn[~inside], (Xn - X_prev)[~inside])
+    # uniform between the two: the mean fraction of the interval is about 1/2
+    frac = np.concatenate([Xn[below] / X_prev[below], (1 - Xn[above]) / (1 - X_prev[above])])
+    assert abs(frac.mean() - 0.5) < 0.05
+
+
+def test_perturb_best_mutates_only_the_given_rows_from_their_personal_bests():
+    rng = np.random.default_rng(5)
+    X, P = rng.random((10, 8)), rng.random((10, 8))
+    rows = np.array([7, 2, 4])
+    Xn = perturb_best(X, P, rows, np.random.default_rng(6))
+    others = np.setdiff1d(np.arange(10), rows)
+    assert np.array_equal(Xn[others], X[others])
+    changed = Xn[rows] != P[rows]
+    # each perturbed row is its personal best with at least one coordinate moved, inside [0, 1]
+    assert np.all(changed.any(axis=1)) and np.all((Xn >= 0.0) & (Xn <= 1.0))
+    # coordinates are mutated with probability 1 / D (plus the forced one): most stay
+    P_big = rng.random((2000, 8))
+    big = perturb_best(np.zeros((2000, 8)), P_big, np.arange(2000), rng)
+    n_moved = (big != P_big).sum(axis=1)
+    assert n_moved.min() >= 1 and 1.0 < n_moved.mean() < 2.0
+
+
+@pytest.mark.parametrize("name", GENERAL)
+def test_general_preset_reproducible_from_a_seed(name):
+    a, b, c = (
+        minimize(get_problem("g7"), GENERAL[name](), ("n_evals", 1200), seed=s) for s in (5, 5, 6)
+    )
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.F, b.F)
+    assert not np.array_equal(a.X, c.X)
+
+
+@pytest.mark.parametrize(("name", "problem"), itertools.product(GENERAL, ["g1", "g6", "g7"]))
+def test_general_preset_never_infeasible_once_a_feasible_point_was_evaluated(name, problem):
+    for seed in (1, 2):
+        rec = Recording(get_problem(problem))
+        res = minimize(rec, GENERAL[name](), ("n_evals", 2000), seed=seed)
+        F, CV = np.concatenate(rec.F), np.concatenate(rec.CV)
+        feasible = CV <= 0.0
+        assert feasible.any()
+        assert res.CV[0] <= 0.0 and res.F[0] == F[feasible].min()
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_boundary_and_perturb_best_validation(cls):
+    with pytest.raises(ValueError, match="boundary must be one of 'clamp', 'random'"):
+        cls(boundary="reflect")
+    with pytest.raises(ValueError, match="perturb_best must be an integer"):
+        cls(perturb_best=True)
+    with pytest.raises(ValueError, match="perturb_best must be >= 0"):
+        cls(perturb_best=-1)
+    with pytest.raises(ValueError, match="perturb_best must be <= 20"):
+        cls(pop_size=20, perturb_best=21)
+    with pytest.raises(ValueError, match="SPSO2011 preset must be one of|ImprovedSPSO preset"):
+        cls.preset("paper")
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_defaults_keep_the_clamp_and_no_perturbation(cls):
+    # the switch to the old behaviour: the defaults are the code before the general presets
+    p = cls().parameters
+    assert p["boundary"] == "clamp" and p["perturb_best"] == 0
+    a = minimize(get_problem("g9"), cls(), ("n_evals", 1000), seed=3)
+    b = minimize(
+        get_problem("g9"), cls(boundary="clamp", perturb_best=0), ("n_evals", 1000), seed=3
+    )
+    assert np.array_equal(a.X, b.X)

@@ -50,12 +50,15 @@ def check_real(name, value, low=None, high=None, low_open=False, high_open=False
     return value
 
 
-def check_int(name, value, low):
-    """Return ``value`` as an int ``>= low``, else raise ``ValueError``."""
+def check_int(name, value, low, high=None):
+    """Return ``value`` as an int in ``[low, high]`` (no upper limit by default), else raise
+    ``ValueError``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{name} must be an integer, got {value!r}")
     if value < low:
         raise ValueError(f"{name} must be >= {low}, got {value!r}")
+    if high is not None and value > high:
+        raise ValueError(f"{name} must be <= {high}, got {value!r}")
     return int(value)
 
 

@@ -12,6 +12,8 @@ Positions and velocities of the SPSO family live in the normalised space ``[0, 1
 from __future__ import annotations
 
 import numpy as np
+from pymoo.operators.mutation.pm import mut_pm
+from pymoo.operators.repair.bounds_repair import repair_random_init
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.column import Column
@@ -33,12 +35,14 @@ __all__ = [
     "check_pymoo_kwargs",
     "cognitive_factor",
     "confine",
+    "confine_random",
     "deb_better",
     "deb_rank",
     "from_unit",
     "hypersphere_sample",
     "linear_inertia",
     "nonlinear_inertia",
+    "perturb_best",
     "progress",
     "pso_velocity",
     "random_topology",
@@ -292,6 +296,51 @@ def threshold_mutation(X, k, k_max, sigma, random_state):
     r = random_state.uniform(-1.0, 1.0, size=(n, X.shape[1]))
     X[mask] = np.clip(X[mask] + sigma * r, 0.0, 1.0)
     return X, np.where(mask, 0, k), mask
+
+
+# ---------------------------------------------------------------------------------------------
+# Perturbation of the best (pymoo's PSO "pertube_best")
+# ---------------------------------------------------------------------------------------------
+
+
+def perturb_best(X, P, rows, random_state, eta_range=(5.0, 30.0)):
+    """Replace the positions of the particles ``rows`` by polynomial mutants of their own bests.
+
+    pymoo's PSO ``pertube_best`` for several particles: Deb's bounded polynomial mutation
+    (:func:`pymoo.operators.mutation.pm.mut_pm`) in ``[0, 1]^D``, one distribution index
+    ``eta ~ U(eta_range)`` per row, each coordinate mutated with probability ``1 / D`` and at
+    least one per row.  Draws the ``len(rows)`` values of ``eta``, then pymoo's mutation mask and
+    one uniform per mutated coordinate.  Returns a new ``X``.
+    """
+    rows = np.asarray(rows, dtype=np.int64)
+    n, D = len(rows), X.shape[1]
+    eta = random_state.uniform(eta_range[0], eta_range[1], size=n)
+    mutants = mut_pm(
+        P[rows],
+        np.zeros(D),
+        np.ones(D),
+        eta,
+        np.full(n, 1.0 / D),
+        at_least_once=True,
+        random_state=random_state,
+    )
+    X = X.copy()
+    X[rows] = mutants
+    return X
+
+
+def confine_random(X, V, X_prev, random_state):
+    """Random confinement in ``[0, 1]^D``: an outside coordinate is redrawn uniformly between the
+    particle's previous coordinate and the bound it crossed (pymoo's
+    :func:`~pymoo.operators.repair.bounds_repair.repair_random_init`, as in pymoo's PSO and DE); its
+    velocity becomes the step actually taken.  Draws one uniform per outside coordinate.  Returns
+    new arrays ``(X, V)``."""
+    out = (X < 0.0) | (X > 1.0)
+    if not out.any():
+        return X, V
+    D = X.shape[1]
+    X_new = repair_random_init(X.copy(), X_prev, np.zeros(D), np.ones(D), random_state=random_state)
+    return X_new, np.where(out, X_new - X_prev, V)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ from auvopt.algorithms.common import (
     update_counters,
 )
 from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
-from auvopt.algorithms.spso2011 import HYPERSPHERE_CHOICES, SPSOCore
+from auvopt.algorithms.spso2011 import BOUNDARY_CHOICES, GENERAL, HYPERSPHERE_CHOICES, SPSOCore
 
 __all__ = ["MUTATION_TRIGGERS", "PRESETS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
 
@@ -82,14 +82,17 @@ would need reliably.
 
 PRESETS = {
     "auv": {},
-    "general": SPEC_DEFAULTS | {"K": 10, "mutation": False, "constraints": "epsilon"},
+    "general": SPEC_DEFAULTS | {"K": 10, "mutation": False} | GENERAL,
 }
 """Named parameter sets of :meth:`ImprovedSPSO.preset` (keywords that differ from the defaults).
 
 ``"auv"``: the class defaults, re-tuned for the AUV scenes (:data:`SPEC_DEFAULTS`), with
-Deb's rules of §5 (``constraints="deb"``); a bare ``ImprovedSPSO()`` is this preset.
-``"general"``: for pymoo's constrained problems (``docs/guide/constraints.md``), chosen
-by measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8).
+Deb's rules of §5 (``constraints="deb"``), the clamp and no perturbation; a bare
+``ImprovedSPSO()`` is this preset.  ``"general"``: for pymoo's constrained problems — the §5
+values with ``K = 10``, no threshold mutation and the keywords shared with
+``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison and
+the perturbation of the 4 best particles), chosen by measurement on pymoo's g-suite on seeds 1001
+and up (the benchmark uses 1-8; [constraints guide](../guide/constraints.md)).
 """
 
 
@@ -122,6 +125,8 @@ class ImprovedSPSOParams:
     c1: float | None = None
     c2: float | None = None
     constraints: ConstraintHandling = ConstraintHandling()
+    boundary: str = "clamp"
+    perturb_best: int = 0
     preset: str = field(init=False)
     """Derived, for provenance: ``"auv"``, ``"general"`` or ``"spec"`` when every parameter but
     ``pop_size`` is that of :data:`PRESETS` / :data:`SPEC_DEFAULTS`, else ``"custom"``."""
@@ -160,6 +165,8 @@ class ImprovedSPSOParams:
         for name in ("c1", "c2"):
             if getattr(self, name) is not None:
                 put(name, check_real(name, getattr(self, name), low=0.0))
+        check_choice("boundary", self.boundary, BOUNDARY_CHOICES)
+        put("perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size))
         put("preset", _preset_name(self))
 
 
@@ -181,7 +188,10 @@ class ImprovedSPSO(SPSOCore):
     defaults re-tuned for AUV path planning, what this library is for and what its
     planners and command line use — with Deb's rules (§5) as the constraint handling.
     ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
-    comparison; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).
+    comparison and the perturbation of the best; :data:`PRESETS`),
+    ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).  The bare class stays the AUV preset
+    because the planners, the command line and every AUV benchmark were tuned and measured with it
+    and the general preset's perturbation is measured only on pymoo's g-suite.
     ``parameters`` records every value and the derived ``preset`` (``"auv"``, ``"general"``,
     ``"spec"`` or ``"custom"``), so each run's provenance says which one it used.
 
@@ -207,6 +217,9 @@ class ImprovedSPSO(SPSOCore):
     constraints : ``"deb"`` (default, Deb's rules of §5), ``"epsilon"`` (the ε-constrained
         method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
+    boundary : ``"clamp"`` (default, §5) or ``"random"``, as in :class:`SPSO2011`.
+    perturb_best : number of the best particles whose new positions are polynomial mutants of
+        their personal bests each iteration (default 0), as in :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
@@ -242,6 +255,8 @@ class ImprovedSPSO(SPSOCore):
         c2=None,
         sampling=None,
         constraints="deb",
+        boundary="clamp",
+        perturb_best=0,
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -266,6 +281,8 @@ class ImprovedSPSO(SPSOCore):
             c1,
             c2,
             constraints,
+            boundary,
+            perturb_best,
         )
         super().__init__(sampling=sampling, **kwargs)
 

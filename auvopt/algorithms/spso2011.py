@@ -14,24 +14,55 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvopt.algorithms.base import SwarmAlgorithm, check_choice, check_int, check_real
+from auvopt.algorithms.base import (
+    SwarmAlgorithm,
+    check_choice,
+    check_int,
+    check_real,
+)
 from auvopt.algorithms.common import (
     best_informants_by_rank,
     centre_of_gravity,
     confine,
+    confine_random,
     hypersphere_sample,
+    perturb_best,
     random_topology,
     velocity_from_sample,
 )
 from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
 
-__all__ = ["C_SPSO", "HYPERSPHERE_CHOICES", "SPSO2011", "SPSO2011Params", "SPSOCore", "W_SPSO"]
+__all__ = [
+    "BOUNDARY_CHOICES",
+    "C_SPSO",
+    "GENERAL",
+    "HYPERSPHERE_CHOICES",
+    "PRESETS",
+    "SPSO2011",
+    "SPSO2011Params",
+    "SPSOCore",
+    "W_SPSO",
+]
 
 W_SPSO = 1.0 / (2.0 * math.log(2.0))
 """Clerc's constant inertia weight, 1 / (2 ln 2) ~ 0.721."""
 C_SPSO = 0.5 + math.log(2.0)
 """Clerc's constant acceleration coefficient, 0.5 + ln 2 ~ 1.193."""
 HYPERSPHERE_CHOICES = ("clerc", "uniform")
+BOUNDARY_CHOICES = ("clamp", "random")
+
+GENERAL = {"constraints": "epsilon", "perturb_best": 4}
+"""The keywords shared by the ``"general"`` presets of SPSO2011 and ImprovedSPSO: the ε-constrained
+comparison (default schedule, ``tau_c = 0.2``) and the perturbation of the 4 best particles; the
+clamp stays (chosen by measurement on pymoo's g-suite, seeds 1001 and up, and checked on seeds
+1-8: random confinement with ``tau_c = 0.5`` lost g6, g9 and g10;
+[constraints guide](../guide/constraints.md))."""
+
+PRESETS = {"standard": {}, "general": GENERAL}
+"""Named parameter sets of :meth:`SPSO2011.preset` (keywords that differ from the defaults).
+
+``"standard"``: Clerc's SPSO2011 of §5 with Deb's rules, the clamp and no perturbation (a bare
+``SPSO2011()``); ``"general"``: :data:`GENERAL`, for general constrained pymoo problems."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +75,8 @@ class SPSO2011Params:
     c: float = C_SPSO
     hypersphere: str = "clerc"
     constraints: ConstraintHandling = ConstraintHandling()
+    boundary: str = "clamp"
+    perturb_best: int = 0
 
     def __post_init__(self):
         object.__setattr__(self, "constraints", constraint_handling(self.constraints))
@@ -52,6 +85,10 @@ class SPSO2011Params:
         object.__setattr__(self, "w", check_real("w", self.w))
         object.__setattr__(self, "c", check_real("c", self.c, low=0.0))
         check_choice("hypersphere", self.hypersphere, HYPERSPHERE_CHOICES)
+        check_choice("boundary", self.boundary, BOUNDARY_CHOICES)
+        object.__setattr__(
+            self, "perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size)
+        )
 
 
 class SPSOCore(SwarmAlgorithm):
@@ -72,7 +109,15 @@ class SPSOCore(SwarmAlgorithm):
         G = centre_of_gravity(self._X, self._P, self._P[L_idx], is_self, c1, c2)
         X_sample = hypersphere_sample(G, self._X, self.random_state, self.params.hypersphere)
         X, V = velocity_from_sample(self._X, self._V, X_sample, w)
-        return confine(X, V, -0.5)
+        p = self.params
+        if p.boundary == "clamp":
+            X, V = confine(X, V, -0.5)
+        else:
+            X, V = confine_random(X, V, self._X, self.random_state)
+        if p.perturb_best > 0:
+            order = np.argsort(self._cmp.rank(self._PF, self._PCV), kind="stable")
+            X = perturb_best(X, self._P, order[: p.perturb_best], self.random_state)
+        return X, V
 
     def _after_evaluation(self, F, CV, improved, best_improved):
         if not best_improved:
@@ -96,8 +141,18 @@ class SPSO2011(SPSOCore):
     constraints : ``"deb"`` (default, Deb's rules of §5), ``"epsilon"`` (the ε-constrained
         method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
+    boundary : ``"clamp"`` (default, §5: an outside coordinate is set to the bound, its velocity
+        multiplied by -0.5) or ``"random"`` (redrawn between the previous coordinate and the
+        bound, :func:`~auvopt.algorithms.common.confine_random`).
+    perturb_best : how many of the best particles (in the order of the current comparison) have
+        their new positions replaced by a polynomial mutant of their personal bests each
+        iteration (:func:`~auvopt.algorithms.common.perturb_best`; default 0, none).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
+
+    A bare ``SPSO2011()`` is Clerc's algorithm of §5 (what the AUV benchmarks run);
+    ``SPSO2011.preset("general")`` is the setting for general constrained pymoo problems
+    (:data:`PRESETS`; [constraints guide](../guide/constraints.md)).
     """
 
     def __init__(
@@ -109,10 +164,24 @@ class SPSO2011(SPSOCore):
         hypersphere="clerc",
         sampling=None,
         constraints="deb",
+        boundary="clamp",
+        perturb_best=0,
         **kwargs,
     ):
-        self.params = SPSO2011Params(pop_size, K, w, c, hypersphere, constraints)
+        self.params = SPSO2011Params(
+            pop_size, K, w, c, hypersphere, constraints, boundary, perturb_best
+        )
         super().__init__(sampling=sampling, **kwargs)
+
+    @classmethod
+    def preset(cls, name, **kwargs):
+        """An SPSO2011 with the named parameter set of :data:`PRESETS` (``"standard"``, the
+        default one, or ``"general"``); ``kwargs`` override single values."""
+        if name not in PRESETS:
+            raise ValueError(
+                f"SPSO2011 preset must be one of {', '.join(map(repr, PRESETS))}, got {name!r}"
+            )
+        return cls(**(PRESETS[name] | kwargs))
 
     def _coefficients(self, tau):
         return self.params.w, self.params.c, self.params.c

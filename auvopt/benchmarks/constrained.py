@@ -32,8 +32,9 @@ REFERENCE = "pymoo-pso"
 PLANNERS = {
     "pymoo-pso": lambda pop_size: PymooPSO(pop_size=pop_size),
     "pymoo-de": lambda pop_size: DE(pop_size=pop_size),
-    "spso2011": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="epsilon"),
+    "spso2011 (general)": lambda pop_size: SPSO2011.preset("general", pop_size=pop_size),
     "improved-spso (general)": lambda pop_size: ImprovedSPSO.preset("general", pop_size=pop_size),
+    "spso2011 (ε only)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="epsilon"),
     "spso2011 (deb)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="deb"),
     "improved-spso (auv)": lambda pop_size: ImprovedSPSO.preset("auv", pop_size=pop_size),
 }

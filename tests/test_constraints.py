@@ -11,11 +11,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymoo.core.problem import Problem
+from pymoo.operators.mutation.pm import mut_pm
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
 from auvopt.algorithms import PSO, SPSO2011, ImprovedSPSO
-from auvopt.algorithms.common import FEASIBILITY_TOL, confine_random, deb_better, perturb_best
+from auvopt.algorithms.common import (
+    FEASIBILITY_TOL,
+    confine_random,
+    deb_better,
+    polynomial_mutants,
+)
 from auvopt.algorithms.constraints import (
     ConstraintHandling,
     epsilon_better,
@@ -299,21 +305,37 @@ def test_confine_random_against_the_definition():
     assert abs(frac.mean() - 0.5) < 0.05
 
 
-def test_perturb_best_mutates_only_the_given_rows_from_their_personal_bests():
+def test_polynomial_mutants_against_pymoo_and_the_definition():
     rng = np.random.default_rng(5)
-    X, P = rng.random((10, 8)), rng.random((10, 8))
-    rows = np.array([7, 2, 4])
-    Xn = perturb_best(X, P, rows, np.random.default_rng(6))
-    others = np.setdiff1d(np.arange(10), rows)
-    assert np.array_equal(Xn[others], X[others])
-    changed = Xn[rows] != P[rows]
-    # each perturbed row is its personal best with at least one coordinate moved, inside [0, 1]
-    assert np.all(changed.any(axis=1)) and np.all((Xn >= 0.0) & (Xn <= 1.0))
-    # coordinates are mutated with probability 1 / D (plus the forced one): most stay
-    P_big = rng.random((2000, 8))
-    big = perturb_best(np.zeros((2000, 8)), P_big, np.arange(2000), rng)
-    n_moved = (big != P_big).sum(axis=1)
-    assert n_moved.min() >= 1 and 1.0 < n_moved.mean() < 2.0
+    P = rng.random((2000, 8))
+    mutants = polynomial_mutants(P, np.random.default_rng(6))
+    # the same draws through pymoo's own operator
+    ref_rng = np.random.default_rng(6)
+    eta = ref_rng.uniform(5.0, 30.0, size=2000)
+    ref = mut_pm(P, np.zeros(8), np.ones(8), eta, np.full(2000, 1 / 8), True, random_state=ref_rng)
+    assert np.array_equal(mutants, ref) and not np.array_equal(mutants, P)
+    # every row moved in at least one coordinate, about 1 / D of them (plus the forced one)
+    moved = (mutants != P).sum(axis=1)
+    assert moved.min() >= 1 and 1.0 < moved.mean() < 2.0
+    assert np.all((mutants >= 0.0) & (mutants <= 1.0))
+    assert np.array_equal(P, np.random.default_rng(5).random((2000, 8)))  # input untouched
+
+
+def test_perturb_best_moves_the_worst_particles_next_to_the_best_personal_bests():
+    # a swarm on a problem without constraints: ranks are the personal bests' F
+    res = minimize(
+        get_problem("sphere", n_var=6), SPSO2011(pop_size=10, perturb_best=3), ("n_gen", 3), seed=2
+    )
+    alg = res.algorithm
+    order = np.argsort(alg._PF, kind="stable")
+    best, worst = order[:3], order[::-1][:3]
+    X, _ = alg._move(*alg._coefficients(0.5))
+    # the worst three sit where polynomial mutants of the best three personal bests would be:
+    # one to a few coordinates equal to those personal bests' coordinates
+    same = (X[worst] == alg._P[best]).sum(axis=1)
+    assert np.all(same >= 1) and np.all(same <= 5)
+    others = np.setdiff1d(np.arange(10), worst)
+    assert not np.any([(X[i] == alg._P[best]).all(axis=1).any() for i in others])
 
 
 @pytest.mark.parametrize("name", GENERAL)

@@ -42,7 +42,7 @@ __all__ = [
     "hypersphere_sample",
     "linear_inertia",
     "nonlinear_inertia",
-    "perturb_best",
+    "polynomial_mutants",
     "progress",
     "pso_velocity",
     "random_topology",
@@ -299,24 +299,23 @@ def threshold_mutation(X, k, k_max, sigma, random_state):
 
 
 # ---------------------------------------------------------------------------------------------
-# Perturbation of the best (pymoo's PSO "pertube_best")
+# Perturbation of the best (pymoo's PSO "pertube_best") and random confinement
 # ---------------------------------------------------------------------------------------------
 
 
-def perturb_best(X, P, rows, random_state, eta_range=(5.0, 30.0)):
-    """Replace the positions of the particles ``rows`` by polynomial mutants of their own bests.
+def polynomial_mutants(P, random_state, eta_range=(5.0, 30.0)):
+    """One polynomial mutant of every row of ``P`` (positions in ``[0, 1]^D``).
 
-    pymoo's PSO ``pertube_best`` for several particles: Deb's bounded polynomial mutation
-    (:func:`pymoo.operators.mutation.pm.mut_pm`) in ``[0, 1]^D``, one distribution index
-    ``eta ~ U(eta_range)`` per row, each coordinate mutated with probability ``1 / D`` and at
-    least one per row.  Draws the ``len(rows)`` values of ``eta``, then pymoo's mutation mask and
-    one uniform per mutated coordinate.  Returns a new ``X``.
+    The mutation of pymoo's PSO ``pertube_best``: Deb's bounded polynomial mutation
+    (:func:`pymoo.operators.mutation.pm.mut_pm`), one distribution index ``eta ~ U(eta_range)``
+    per row, each coordinate mutated with probability ``1 / D`` and at least one per row; the
+    mutants stay in ``[0, 1]^D``.  Draws the ``len(P)`` values of ``eta``, then pymoo's mutation
+    mask and one uniform per mutated coordinate.  Returns a new array.
     """
-    rows = np.asarray(rows, dtype=np.int64)
-    n, D = len(rows), X.shape[1]
+    n, D = P.shape
     eta = random_state.uniform(eta_range[0], eta_range[1], size=n)
-    mutants = mut_pm(
-        P[rows],
+    return mut_pm(
+        P,
         np.zeros(D),
         np.ones(D),
         eta,
@@ -324,9 +323,6 @@ def perturb_best(X, P, rows, random_state, eta_range=(5.0, 30.0)):
         at_least_once=True,
         random_state=random_state,
     )
-    X = X.copy()
-    X[rows] = mutants
-    return X
 
 
 def confine_random(X, V, X_prev, random_state):

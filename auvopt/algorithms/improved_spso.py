@@ -91,8 +91,9 @@ Deb's rules of §5 (``constraints="deb"``), the clamp and no perturbation; a bar
 ``ImprovedSPSO()`` is this preset.  ``"general"``: for pymoo's constrained problems — the §5
 values with ``K = 10``, no threshold mutation and the keywords shared with
 ``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison and
-the perturbation of the 4 best particles), chosen by measurement on pymoo's g-suite on seeds 1001
-and up (the benchmark uses 1-8; [constraints guide](../guide/constraints.md)).
+mutants of the 4 best personal bests in the places of the 4 worst particles), chosen by
+measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8;
+[constraints guide](../guide/constraints.md)).
 """
 
 
@@ -218,8 +219,8 @@ class ImprovedSPSO(SPSOCore):
         method) or a :class:`~auvopt.algorithms.constraints.ConstraintHandling`; see
         :mod:`auvopt.algorithms.constraints`.
     boundary : ``"clamp"`` (default, §5) or ``"random"``, as in :class:`SPSO2011`.
-    perturb_best : number of the best particles whose new positions are polynomial mutants of
-        their personal bests each iteration (default 0), as in :class:`SPSO2011`.
+    perturb_best : ``n``: the ``n`` worst particles are placed at polynomial mutants of the ``n``
+        best personal bests each iteration (default 0, none), as in :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``

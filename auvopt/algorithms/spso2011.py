@@ -26,7 +26,7 @@ from auvopt.algorithms.common import (
     confine,
     confine_random,
     hypersphere_sample,
-    perturb_best,
+    polynomial_mutants,
     random_topology,
     velocity_from_sample,
 )
@@ -53,10 +53,9 @@ BOUNDARY_CHOICES = ("clamp", "random")
 
 GENERAL = {"constraints": "epsilon", "perturb_best": 4}
 """The keywords shared by the ``"general"`` presets of SPSO2011 and ImprovedSPSO: the ε-constrained
-comparison (default schedule, ``tau_c = 0.2``) and the perturbation of the 4 best particles; the
-clamp stays (chosen by measurement on pymoo's g-suite, seeds 1001 and up, and checked on seeds
-1-8: random confinement with ``tau_c = 0.5`` lost g6, g9 and g10;
-[constraints guide](../guide/constraints.md))."""
+comparison (default schedule, ``tau_c = 0.2``) and polynomial mutants of the 4 best personal
+bests in the places of the 4 worst particles; the clamp stays.  Chosen by measurement on pymoo's
+g-suite, seeds 1001 and up ([constraints guide](../guide/constraints.md))."""
 
 PRESETS = {"standard": {}, "general": GENERAL}
 """Named parameter sets of :meth:`SPSO2011.preset` (keywords that differ from the defaults).
@@ -116,7 +115,9 @@ class SPSOCore(SwarmAlgorithm):
             X, V = confine_random(X, V, self._X, self.random_state)
         if p.perturb_best > 0:
             order = np.argsort(self._cmp.rank(self._PF, self._PCV), kind="stable")
-            X = perturb_best(X, self._P, order[: p.perturb_best], self.random_state)
+            best, worst = order[: p.perturb_best], order[::-1][: p.perturb_best]
+            X = X.copy()
+            X[worst] = polynomial_mutants(self._P[best], self.random_state)
         return X, V
 
     def _after_evaluation(self, F, CV, improved, best_improved):
@@ -144,9 +145,10 @@ class SPSO2011(SPSOCore):
     boundary : ``"clamp"`` (default, §5: an outside coordinate is set to the bound, its velocity
         multiplied by -0.5) or ``"random"`` (redrawn between the previous coordinate and the
         bound, :func:`~auvopt.algorithms.common.confine_random`).
-    perturb_best : how many of the best particles (in the order of the current comparison) have
-        their new positions replaced by a polynomial mutant of their personal bests each
-        iteration (:func:`~auvopt.algorithms.common.perturb_best`; default 0, none).
+    perturb_best : ``n``: each iteration the ``n`` particles with the worst personal bests (in
+        the order of the current comparison) are placed at polynomial mutants of the ``n`` best
+        personal bests instead of their moves (:func:`~auvopt.algorithms.common.polynomial_mutants`;
+        default 0, none).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
 

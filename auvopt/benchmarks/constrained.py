@@ -38,8 +38,10 @@ PLANNERS = {
     "spso2011 (deb)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="deb"),
     "improved-spso (auv)": lambda pop_size: ImprovedSPSO.preset("auv", pop_size=pop_size),
 }
-"""Label -> factory of a fresh algorithm with population ``pop_size``.  ``(deb)`` is the old
-constraint handling (``constraints="deb"``), kept to show what the ε mode changed."""
+"""Label -> factory of a fresh algorithm with population ``pop_size``.  ``(general)``: the general
+presets (ε comparison and perturbation of the best); ``(ε only)``: the ε comparison alone, the
+previous general setting of SPSO2011; ``(deb)``: the old constraint handling
+(``constraints="deb"``), kept to show what the ε mode changed."""
 
 
 def _optimum(problem) -> float:

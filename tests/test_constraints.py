@@ -11,11 +11,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymoo.core.problem import Problem
+from pymoo.operators.mutation.pm import mut_pm
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
 from auvopt.algorithms import PSO, SPSO2011, ImprovedSPSO
-from auvopt.algorithms.common import FEASIBILITY_TOL, deb_better
+from auvopt.algorithms.common import (
+    FEASIBILITY_TOL,
+    confine_random,
+    deb_better,
+    polynomial_mutants,
+)
 from auvopt.algorithms.constraints import (
     ConstraintHandling,
     epsilon_better,
@@ -265,3 +271,114 @@ def test_presets():
     assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
     with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):
         ImprovedSPSO.preset("paper")
+
+
+# ---------------------------------------------------------------------------------------------
+# Random confinement and the perturbation of the best (the general presets)
+# ---------------------------------------------------------------------------------------------
+
+GENERAL = {
+    "SPSO2011": lambda: SPSO2011.preset("general"),
+    "ImprovedSPSO": lambda: ImprovedSPSO.preset("general"),
+}
+
+
+def test_confine_random_against_the_definition():
+    rng = np.random.default_rng(3)
+    X_prev = rng.random((200, 5))
+    X = X_prev + rng.uniform(-1.5, 1.5, size=X_prev.shape)
+    V = rng.standard_normal(X.shape)
+    Xn, Vn = confine_random(X, V, X_prev, np.random.default_rng(4))
+    below, above = X < 0.0, X > 1.0
+    inside = ~(below | above)
+    assert below.any() and above.any() and inside.any()
+    # inside coordinates and their velocities untouched, the input not modified
+    assert np.array_equal(Xn[inside], X[inside]) and np.array_equal(Vn[inside], V[inside])
+    assert np.array_equal(X, X_prev + (X - X_prev))
+    # an outside coordinate lands between the bound it crossed and the previous coordinate
+    assert np.all((Xn[below] >= 0.0) & (Xn[below] <= X_prev[below]))
+    assert np.all((Xn[above] <= 1.0) & (Xn[above] >= X_prev[above]))
+    # its velocity is the step actually taken
+    assert np.allclose(Vn[~inside], (Xn - X_prev)[~inside])
+    # uniform between the two: the mean fraction of the interval is about 1/2
+    frac = np.concatenate([Xn[below] / X_prev[below], (1 - Xn[above]) / (1 - X_prev[above])])
+    assert abs(frac.mean() - 0.5) < 0.05
+
+
+def test_polynomial_mutants_against_pymoo_and_the_definition():
+    rng = np.random.default_rng(5)
+    P = rng.random((2000, 8))
+    mutants = polynomial_mutants(P, np.random.default_rng(6))
+    # the same draws through pymoo's own operator
+    ref_rng = np.random.default_rng(6)
+    eta = ref_rng.uniform(5.0, 30.0, size=2000)
+    ref = mut_pm(P, np.zeros(8), np.ones(8), eta, np.full(2000, 1 / 8), True, random_state=ref_rng)
+    assert np.array_equal(mutants, ref) and not np.array_equal(mutants, P)
+    # every row moved in at least one coordinate, about 1 / D of them (plus the forced one)
+    moved = (mutants != P).sum(axis=1)
+    assert moved.min() >= 1 and 1.0 < moved.mean() < 2.0
+    assert np.all((mutants >= 0.0) & (mutants <= 1.0))
+    assert np.array_equal(P, np.random.default_rng(5).random((2000, 8)))  # input untouched
+
+
+def test_perturb_best_moves_the_worst_particles_next_to_the_best_personal_bests():
+    # a swarm on a problem without constraints: ranks are the personal bests' F
+    res = minimize(
+        get_problem("sphere", n_var=6), SPSO2011(pop_size=10, perturb_best=3), ("n_gen", 3), seed=2
+    )
+    alg = res.algorithm
+    order = np.argsort(alg._PF, kind="stable")
+    best, worst = order[:3], order[::-1][:3]
+    X, _ = alg._move(*alg._coefficients(0.5))
+    # the worst three sit where polynomial mutants of the best three personal bests would be:
+    # one to a few coordinates equal to those personal bests' coordinates
+    same = (X[worst] == alg._P[best]).sum(axis=1)
+    assert np.all(same >= 1) and np.all(same <= 5)
+    others = np.setdiff1d(np.arange(10), worst)
+    assert not np.any([(X[i] == alg._P[best]).all(axis=1).any() for i in others])
+
+
+@pytest.mark.parametrize("name", GENERAL)
+def test_general_preset_reproducible_from_a_seed(name):
+    a, b, c = (
+        minimize(get_problem("g7"), GENERAL[name](), ("n_evals", 1200), seed=s) for s in (5, 5, 6)
+    )
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.F, b.F)
+    assert not np.array_equal(a.X, c.X)
+
+
+@pytest.mark.parametrize(("name", "problem"), itertools.product(GENERAL, ["g1", "g6", "g7"]))
+def test_general_preset_never_infeasible_once_a_feasible_point_was_evaluated(name, problem):
+    for seed in (1, 2):
+        rec = Recording(get_problem(problem))
+        res = minimize(rec, GENERAL[name](), ("n_evals", 2000), seed=seed)
+        F, CV = np.concatenate(rec.F), np.concatenate(rec.CV)
+        feasible = CV <= 0.0
+        assert feasible.any()
+        assert res.CV[0] <= 0.0 and res.F[0] == F[feasible].min()
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_boundary_and_perturb_best_validation(cls):
+    with pytest.raises(ValueError, match="boundary must be one of 'clamp', 'random'"):
+        cls(boundary="reflect")
+    with pytest.raises(ValueError, match="perturb_best must be an integer"):
+        cls(perturb_best=True)
+    with pytest.raises(ValueError, match="perturb_best must be >= 0"):
+        cls(perturb_best=-1)
+    with pytest.raises(ValueError, match="perturb_best must be <= 20"):
+        cls(pop_size=20, perturb_best=21)
+    with pytest.raises(ValueError, match="SPSO2011 preset must be one of|ImprovedSPSO preset"):
+        cls.preset("paper")
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_defaults_keep_the_clamp_and_no_perturbation(cls):
+    # the switch to the old behaviour: the defaults are the code before the general presets
+    p = cls().parameters
+    assert p["boundary"] == "clamp" and p["perturb_best"] == 0
+    a = minimize(get_problem("g9"), cls(), ("n_evals", 1000), seed=3)
+    b = minimize(
+        get_problem("g9"), cls(boundary="clamp", perturb_best=0), ("n_evals", 1000), seed=3
+    )
+    assert np.array_equal(a.X, b.X)

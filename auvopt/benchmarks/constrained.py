@@ -32,13 +32,16 @@ REFERENCE = "pymoo-pso"
 PLANNERS = {
     "pymoo-pso": lambda pop_size: PymooPSO(pop_size=pop_size),
     "pymoo-de": lambda pop_size: DE(pop_size=pop_size),
-    "spso2011": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="epsilon"),
+    "spso2011 (general)": lambda pop_size: SPSO2011.preset("general", pop_size=pop_size),
     "improved-spso (general)": lambda pop_size: ImprovedSPSO.preset("general", pop_size=pop_size),
+    "spso2011 (ε only)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="epsilon"),
     "spso2011 (deb)": lambda pop_size: SPSO2011(pop_size=pop_size, constraints="deb"),
     "improved-spso (auv)": lambda pop_size: ImprovedSPSO.preset("auv", pop_size=pop_size),
 }
-"""Label -> factory of a fresh algorithm with population ``pop_size``.  ``(deb)`` is the old
-constraint handling (``constraints="deb"``), kept to show what the ε mode changed."""
+"""Label -> factory of a fresh algorithm with population ``pop_size``.  ``(general)``: the general
+presets (ε comparison and perturbation of the best); ``(ε only)``: the ε comparison alone, the
+previous general setting of SPSO2011; ``(deb)``: the old constraint handling
+(``constraints="deb"``), kept to show what the ε mode changed."""
 
 
 def _optimum(problem) -> float:

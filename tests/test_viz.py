@@ -8,12 +8,14 @@ import sys
 
 import numpy as np
 import plotly
+import plotly.graph_objects as go
 import pytest
 
 from auvopt.planning.scenario import Box, Scenario, Sphere, load_scenario
 from auvopt.sim import simulate
 from auvopt.viz import ViewInputError, figure, read_view_inputs, to_html, waypoint_labels
-from auvopt.viz.scene3d import N_FRAMES, nearest_obstacle_points
+from auvopt.viz.plotlyjs import GL3D_BUNDLE, bundle_version
+from auvopt.viz.scene3d import N_FRAMES, _sphere_mesh, nearest_obstacle_points
 
 RUNS_JSON = os.path.join(os.path.dirname(__file__), "..", "docs", "results", "space1", "runs.json")
 
@@ -92,11 +94,14 @@ def test_figure_traces_depth_down_and_time_slider(space1_flight):
     assert by["safety margin (5 m)"].visible == "legendonly"
     z = fig.layout.scene.zaxis.range
     assert z[0] == sc.upper[2] and z[1] == sc.lower[2]  # depth drawn downward
+    yt = fig.layout.scene.yaxis.tickvals  # evenly spaced, none on the corner at y = upper
+    assert sc.lower[1] <= yt[0] and yt[-1] < sc.upper[1] and len(yt) >= 3
+    assert len(set(np.round(np.diff(yt), 9))) == 1
     np.testing.assert_allclose(by["my plan"].x, W[:, 0])
     x, y, z = W[1]
     assert f"x = {x:.2f} m, y = {y:.2f} m, z = {z:.2f} m" in by["my plan"].text[1]
-    # 8 obstacles: 5 spheres of 20*12 vertices, 3 boxes of 8
-    assert len(by["spheres"].x) == 5 * 240 and len(by["boxes"].x) == 3 * 8
+    # 8 obstacles: 5 spheres of 20 * 10 ring vertices and 2 poles, 3 boxes of 8
+    assert len(by["spheres"].x) == 5 * 202 and len(by["boxes"].x) == 3 * 8
     # the slider moves the vehicle to the flown positions at the frames' times
     assert len(fig.frames) == N_FRAMES == len(fig.layout.sliders[0].steps)
     vehicle_index = names.index("vehicle")
@@ -115,6 +120,24 @@ def test_figure_traces_depth_down_and_time_slider(space1_flight):
     assert report.min_clearance > 0
     assert np.linalg.norm(p - q) == pytest.approx(report.min_clearance, abs=1e-9)
     assert f"{report.min_clearance:.2f} m" in mark.hovertext[0]
+
+
+def test_sphere_mesh_is_closed_outward_and_on_the_spheres():
+    c = np.array([[1.0, 2.0, 3.0], [-40.0, 5.0, 60.0]])
+    r = np.array([2.0, 15.0])
+    V, T = _sphere_mesh(c, r, n_u=20, n_v=12)
+    assert V.shape == (2 * (20 * 10 + 2), 3) and T.shape == (2 * 400, 3)
+    owner = np.repeat([0, 1], 202)
+    np.testing.assert_allclose(np.linalg.norm(V - c[owner], axis=1), r[owner], rtol=1e-12)
+    edges = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
+    _, count = np.unique(edges, axis=0, return_counts=True)
+    assert (count == 2).all()  # closed: each edge between two triangles, no sliver at a pole
+    for k in range(2):
+        P = V[T[k * 400 : (k + 1) * 400]] - c[k]
+        normal = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+        assert (np.einsum("ij,ij->i", normal, P.mean(axis=1)) > 0).all()  # outward
+        volume = np.einsum("ij,ij->i", P[:, 0], np.cross(P[:, 1], P[:, 2])).sum() / 6
+        assert 0.95 < volume / (4 / 3 * np.pi * r[k] ** 3) < 1.0  # inscribed polyhedron
 
 
 def test_plan_clearance_mark_against_dense_sampling(space1_flight):
@@ -209,7 +232,7 @@ def test_cli_view_writes_one_offline_page_or_nothing(tmp_path, space1_flight):
     r = auvopt("view", plan, RUNS_JSON, "--out", tmp_path / "v.html")
     assert r.returncode == 0, r.stderr
     html = (tmp_path / "v.html").read_text(encoding="utf-8")
-    assert plotly.offline.get_plotlyjs() in html  # plotly.js embedded: opens offline
+    assert GL3D_BUNDLE.read_text(encoding="utf-8") in html  # plotly.js embedded: opens offline
     assert '"name":"x seed 3 (F = 1.2500)"' in html and "hybrid seed" in html
     r = auvopt("view", plan, tmp_path / "nothere.json", "--out", tmp_path / "w.html")
     assert (
@@ -223,6 +246,26 @@ def test_cli_view_writes_one_offline_page_or_nothing(tmp_path, space1_flight):
 
 def test_to_html_is_self_contained(space1_flight):
     sc, W, _ = space1_flight
-    html = to_html(figure(sc, [W]))
+    fig = figure(sc, [W])
+    html = to_html(fig)
     assert html.lower().startswith(("<html>", "<!doctype html>")) and 'id="auvopt-view"' in html
-    assert plotly.offline.get_plotlyjs() in html
+    assert "<script src" not in html  # nothing fetched: opens offline
+    assert f"<title>{sc.name}: " in html
+    gl3d = GL3D_BUNDLE.read_text(encoding="utf-8")
+    # the installed plotly.py writes figures for the vendored bundle's plotly.js version
+    assert bundle_version(gl3d) == plotly.offline.get_plotlyjs_version()
+    assert gl3d in html and plotly.offline.get_plotlyjs() not in html
+    assert len(html) < len(gl3d) + 1_000_000
+
+
+def test_to_html_falls_back_to_the_full_bundle(space1_flight, monkeypatch):
+    sc, W, _ = space1_flight
+    gl3d = GL3D_BUNDLE.read_text(encoding="utf-8")
+    full = plotly.offline.get_plotlyjs()
+    assert bundle_version(full) == plotly.offline.get_plotlyjs_version()
+    with_bar = figure(sc, [W]).add_trace(go.Bar(x=[1, 2], y=[3, 4]))  # not a gl3d trace
+    html = to_html(with_bar)
+    assert full in html and gl3d not in html
+    monkeypatch.setattr(plotly.offline, "get_plotlyjs_version", lambda: "0.0.1")
+    html = to_html(figure(sc, [W]))  # another plotly.js version than the vendored one
+    assert full in html and gl3d not in html

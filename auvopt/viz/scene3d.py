@@ -1,8 +1,9 @@
 """The interactive 3D view of a scenario, its planned paths and a flown trajectory (plotly).
 
 :func:`figure` returns a ``plotly.graph_objects.Figure``; :func:`to_html` turns it into one
-self-contained HTML page (plotly.js embedded, opens offline).  NED frame as in the static figures:
-x north, y east, z depth drawn increasing downward; everything to scale, in metres.
+self-contained HTML page (plotly.js embedded, opens offline; which bundle:
+:mod:`auvopt.viz.plotlyjs`).  NED frame as in the static figures: x north, y east, z depth drawn
+increasing downward; everything to scale, in metres.
 
 Traces, by name (the browser tests read them): ``space`` (the box's edges), ``spheres``,
 ``boxes``, ``safety margin (M m)`` (the inflated shells, hidden until toggled in the legend),
@@ -15,13 +16,17 @@ slider); with a robustness record ``sampled flights`` (see :mod:`auvopt.viz.inpu
 
 from __future__ import annotations
 
+import html
+import re
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 import plotly.graph_objects as go
+from matplotlib.ticker import MaxNLocator
 
 from auvopt.planning.geometry import segment_angles, wrap_angle
 from auvopt.planning.scenario import Scenario, load_scenario
+from auvopt.viz.plotlyjs import plotlyjs_for
 
 __all__ = ["figure", "nearest_obstacle_points", "to_html", "waypoint_labels"]
 
@@ -41,19 +46,35 @@ DIV_ID = "auvopt-view"
 
 
 def _sphere_mesh(centers, radii, n_u=20, n_v=12):
-    """Vertices and triangles of UV spheres, all in one mesh (vectorised over the spheres)."""
+    """Vertices and triangles of UV spheres (``n_u`` meridians, ``n_v - 2`` rings of latitude
+    and one vertex at each pole), all in one mesh, vectorised over the spheres.
+
+    One vertex per pole, shared by its fan of triangles, so that plotly's averaged vertex normal
+    there points along the axis (``n_u`` coincident pole vertices would each get the normal of
+    one sliver and shade the caps as a lighter lid).  Triangles wound alike (outward normals).
+    """
     u = np.linspace(0.0, 2 * np.pi, n_u, endpoint=False)
-    v = np.linspace(0.0, np.pi, n_v)
+    v = np.linspace(0.0, np.pi, n_v)[1:-1]
     uu, vv = np.meshgrid(u, v, indexing="ij")
-    unit = np.stack(
-        [np.cos(uu) * np.sin(vv), np.sin(uu) * np.sin(vv), np.cos(vv)], axis=-1
-    ).reshape(-1, 3)
-    verts = centers[:, None, :] + radii[:, None, None] * unit[None]
-    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v - 1), indexing="ij")
-    a = i * n_v + j
-    b = ((i + 1) % n_u) * n_v + j
+    ring = np.stack([np.cos(uu) * np.sin(vv), np.sin(uu) * np.sin(vv), np.cos(vv)], axis=-1)
+    unit = np.vstack([ring.reshape(-1, 3), [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
+    n_r = n_v - 2
+    top, bottom = n_u * n_r, n_u * n_r + 1
+    i, j = np.meshgrid(np.arange(n_u), np.arange(n_r - 1), indexing="ij")
+    a = i * n_r + j
+    b = ((i + 1) % n_u) * n_r + j
     quads = np.stack([a, b, b + 1, a + 1], axis=-1).reshape(-1, 4)
-    tris = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    first = np.arange(n_u) * n_r
+    last = first + n_r - 1
+    tris = np.concatenate(
+        [
+            quads[:, [2, 1, 0]],
+            quads[:, [3, 2, 0]],
+            np.stack([first, np.roll(first, -1), np.full(n_u, top)], axis=-1),
+            np.stack([np.full(n_u, bottom), np.roll(last, -1), last], axis=-1),
+        ]
+    )
+    verts = centers[:, None, :] + radii[:, None, None] * unit[None]
     offset = (np.arange(len(radii)) * unit.shape[0])[:, None, None]
     return verts.reshape(-1, 3), (tris[None] + offset).reshape(-1, 3)
 
@@ -171,6 +192,15 @@ def _space_trace(sc: Scenario):
         name="space",
         hoverinfo="skip",
     )
+
+
+def _ticks_short_of_end(lo: float, hi: float) -> list[float]:
+    """Round tick values in ``[lo, hi)`` (matplotlib's ``MaxNLocator``): the y axis's tick at
+    ``hi`` would sit, in the default view, on the corner where the depth axis's deepest label
+    is drawn, the two numbers printed over each other."""
+    ticks = MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+    eps = 1e-9 * (hi - lo)
+    return [float(t) for t in ticks if lo - eps <= t < hi - eps]
 
 
 def waypoint_labels(W: np.ndarray) -> list[str]:
@@ -477,7 +507,12 @@ def figure(
         title=dict(text=heading, x=0.02),
         scene=dict(
             xaxis=dict(title=dict(text="x north (m)"), range=[lo[0], hi[0]], **axis),
-            yaxis=dict(title=dict(text="y east (m)"), range=[lo[1], hi[1]], **axis),
+            yaxis=dict(
+                title=dict(text="y east (m)"),
+                range=[lo[1], hi[1]],
+                tickvals=_ticks_short_of_end(lo[1], hi[1]),
+                **axis,
+            ),
             zaxis=dict(title=dict(text="z depth (m)"), range=[hi[2], lo[2]], **axis),
             aspectmode="manual",
             aspectratio=dict(x=ratio[0], y=ratio[1], z=ratio[2]),
@@ -493,12 +528,21 @@ def figure(
 
 
 def to_html(fig: go.Figure) -> str:
-    """One self-contained HTML page: plotly.js embedded (opens offline), graph div ``DIV_ID``."""
-    return fig.to_html(
-        include_plotlyjs=True,
-        full_html=True,
+    """One self-contained HTML page (opens offline): plotly.js embedded in its ``<head>``
+    (the gl3d partial bundle when it draws the figure, :func:`auvopt.viz.plotlyjs.plotlyjs_for`),
+    the graph div ``DIV_ID`` filling the window, the page titled as the figure."""
+    body = fig.to_html(
+        include_plotlyjs=False,
+        full_html=False,
         div_id=DIV_ID,
         auto_play=False,
         config=dict(displaylogo=False, responsive=True),
         default_height="100vh",
+    )
+    title = html.escape(re.sub(r"<[^>]+>", "", fig.layout.title.text or "auvopt view"))
+    return (
+        '<!doctype html>\n<html>\n<head>\n<meta charset="utf-8" />\n'
+        f"<title>{title}</title>\n"
+        "<style>html, body {height: 100%; margin: 0;}</style>\n"
+        f"<script>{plotlyjs_for(fig)}</script>\n</head>\n<body>\n{body}\n</body>\n</html>\n"
     )

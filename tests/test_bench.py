@@ -31,6 +31,7 @@ def test_bench_quick_report_structure(tmp_path):
     assert "quick mode" in report and "×" in report
     assert "## 5. Generated scenes" in report
     assert "## 7. The default planner at its default budget" in report
+    assert "## 8. The viewer's page" in report
     for png in ("quality.png", "growth.png", "growth_large.png", "budget.png"):
         data = (tmp_path / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
@@ -58,6 +59,11 @@ def test_bench_quick_report_structure(tmp_path):
     large = res["growth"]["large"]
     assert [r["obstacles"] for r in large["rows"]] == [100, 1000, 10000]
     assert all(r["max_difference"] == 0 for r in large["rows"])  # grid == brute force
+    v = res["viewer"]  # the viewer's pages opened in Chromium: their sizes, not their timings
+    assert [row["page"] for row in v["rows"]][0] == "forest + flight"
+    forest, full, gl3d = v["rows"]
+    assert gl3d["mb"] < forest["mb"] <= 8.0 and full["mb"] > 4.0
+    assert all(row["errors"] == [] and len(row["cold_s"]) == 1 for row in v["rows"])
     assert "### Large scenes: broad phase against brute force" in report
     assert res["simulation"]["real_time_factor"] > 0
     gen = res["generated"]

@@ -11,7 +11,9 @@ Sections, each printed as ratios against peers measured in the same run:
 5. generated scenes: feasible rate, gap to the best path found, time (:mod:`~.generated`).
 6. the swarms on pymoo's constrained g-suite against pymoo's PSO and DE (:mod:`~.constrained`);
 7. the default planner at its default budget on every shipped scene against OMPL's planners given
-   its wall time (:mod:`~.default_planner`).
+   its wall time (:mod:`~.default_planner`);
+8. the viewer's page: size and cold / warm load time in headless Chromium against plotly-only
+   pages (:mod:`~.viewer`).
 
 Writes ``report.md``, ``results.json`` and the plots into the output folder, atomically.
 """
@@ -39,6 +41,7 @@ from auvopt.benchmarks import (
     large,
     quality,
     simulation,
+    viewer,
 )
 from auvopt.benchmarks.headlines import headlines_markdown
 from auvopt.experiments.output import AtomicOutput
@@ -100,22 +103,24 @@ def run_suite(quick: bool, out_dir: Path, log=print) -> dict:
     """Run every section, write the report; returns the results dictionary."""
     t0 = time.perf_counter()
     results = {"machine": machine_info(), "quick": quick}
-    log("[1/8] evaluation throughput ...")
+    log("[1/9] evaluation throughput ...")
     results["evaluate"] = evaluate.run(quick)
-    log("[2/8] closed-loop simulation ...")
+    log("[2/9] closed-loop simulation ...")
     results["simulation"] = simulation.run(quick)
-    log("[3/8] quality at equal budget ...")
+    log("[3/9] quality at equal budget ...")
     results["quality"] = quality.run(quick, update=not quick)
-    log("[4/8] cost growth ...")
+    log("[4/9] cost growth ...")
     results["growth"] = growth.run(quick)
-    log("[5/8] feasibility against the budget ...")
+    log("[5/9] feasibility against the budget ...")
     results["budget"] = budget.run(quick)
-    log("[6/8] generated scenes ...")
+    log("[6/9] generated scenes ...")
     results["generated"] = generated.run(quick)
-    log("[7/8] pymoo's constrained suite ...")
+    log("[7/9] pymoo's constrained suite ...")
     results["constrained"] = constrained.run(quick)
-    log("[8/8] the default planner at its default budget ...")
+    log("[8/9] the default planner at its default budget ...")
     results["default_planner"] = default_planner.run(quick)
+    log("[9/9] the viewer's page in headless Chromium ...")
+    results["viewer"] = viewer.run(quick)
     results["elapsed_s"] = time.perf_counter() - t0
     with AtomicOutput() as out:
         out.save_figure(out_dir / "growth.png", growth.growth_figure(results["growth"]))
@@ -252,6 +257,13 @@ def report_markdown(r: dict) -> str:
             "## 7. The default planner at its default budget",
             "",
             default_planner.format_table(r["default_planner"]),
+            "",
+        ]
+    if "viewer" in r:
+        lines += [
+            "## 8. The viewer's page",
+            "",
+            viewer.format_table(r["viewer"]),
             "",
         ]
     return "\n".join(lines)

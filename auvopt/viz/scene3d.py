@@ -49,9 +49,9 @@ def _sphere_mesh(centers, radii, n_u=20, n_v=12):
     """Vertices and triangles of UV spheres (``n_u`` meridians, ``n_v - 2`` rings of latitude
     and one vertex at each pole), all in one mesh, vectorised over the spheres.
 
-    One vertex per pole, shared by its fan of triangles, so that plotly's averaged vertex normal
-    there points along the axis (``n_u`` coincident pole vertices would each get the normal of
-    one sliver and shade the caps as a lighter lid).  Triangles wound alike (outward normals).
+    One vertex per pole, shared by its fan of triangles: the mesh is closed (each edge between
+    two triangles), has no degenerate triangles at the poles, and plotly's averaged vertex
+    normal at a pole points along the axis.  Triangles wound alike (outward normals).
     """
     u = np.linspace(0.0, 2 * np.pi, n_u, endpoint=False)
     v = np.linspace(0.0, np.pi, n_v)[1:-1]

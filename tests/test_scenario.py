@@ -132,6 +132,15 @@ def test_shipped_load_from_any_directory(tmp_path):
     assert out.stdout.strip() == "8"
 
 
+def test_a_folder_named_like_a_shipped_scene_does_not_hide_it(tmp_path, monkeypatch):
+    """``auvopt plan forest --out forest`` leaves a folder ``forest``; the name still loads."""
+    (tmp_path / "forest").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("forest").n_obstacles == load_scenario(
+        Path(__file__).parents[1] / "problems" / "forest.toml"
+    ).n_obstacles
+
+
 BAD = [
     # (replace this, with that, key named in the message, value named in the message)
     ("upper = [100.0, 100.0, 50.0]", "upper = [100.0, 0.0, 50.0]", "space.upper", "0.0"),

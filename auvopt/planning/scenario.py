@@ -209,7 +209,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         return name_or_path
     text_name = str(name_or_path)
     path = Path(text_name)
-    if not path.suffix and not path.exists() and "/" not in text_name:
+    if not path.suffix and not path.is_file() and "/" not in text_name:
         res = _shipped_dir() / f"{text_name}.toml"
         if not res.is_file():
             raise ScenarioError(

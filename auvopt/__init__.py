@@ -31,7 +31,9 @@ _EXPORTS = {
     "ImprovedSPSOParams": "auvopt.algorithms",
     "MOPSO": "auvopt.algorithms",
     "find_routes": "auvopt.planning.roadmap",
+    "route_to_x": "auvopt.planning.roadmap",
     "load_scenario": "auvopt.planning.scenario",
+    "shipped_scenarios": "auvopt.planning.scenario",
     "OMPLPlanner": "auvopt.algorithms.ompl_planner",
     "PathReport": "auvopt.planning.problem",
     "polish": "auvopt.planning.polish",
@@ -85,7 +87,9 @@ __all__ = [
     "ImprovedSPSOParams",
     "MOPSO",
     "find_routes",
+    "route_to_x",
     "load_scenario",
+    "shipped_scenarios",
     "OMPLPlanner",
     "PathReport",
     "polish",
@@ -157,9 +161,16 @@ if TYPE_CHECKING:
     from auvopt.planning.generate import SceneOptions, generate_scene
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
-    from auvopt.planning.roadmap import RoadmapSettings, find_routes
+    from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x
     from auvopt.planning.sampling import RoadmapSampling
-    from auvopt.planning.scenario import Box, Scenario, ScenarioError, Sphere, load_scenario
+    from auvopt.planning.scenario import (
+        Box,
+        Scenario,
+        ScenarioError,
+        Sphere,
+        load_scenario,
+        shipped_scenarios,
+    )
     from auvopt.planning.seabed import Seabed
     from auvopt.sim import TrackingReport, TrackingSettings, simulate
     from auvopt.vehicle import AUVModel, AUVParams

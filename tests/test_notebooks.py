@@ -63,7 +63,7 @@ def test_notebook_runs_in_quick_mode(path, tmp_path, monkeypatch):
     assert figure_cells >= 2
 
 
-PUBLIC_ONLY = ("pareto_comparison", "parameter_study", "reproduce_paper")
+PUBLIC_ONLY = ("detours", "pareto_comparison", "parameter_study", "reproduce_paper")
 AUVOPT_IMPORT = re.compile(r"^\s*(?:from\s+(auvopt[\w.]*)\s+import|import\s+(auvopt[\w.]*))", re.M)
 
 

@@ -136,9 +136,10 @@ def test_a_folder_named_like_a_shipped_scene_does_not_hide_it(tmp_path, monkeypa
     """``auvopt plan forest --out forest`` leaves a folder ``forest``; the name still loads."""
     (tmp_path / "forest").mkdir()
     monkeypatch.chdir(tmp_path)
-    assert load_scenario("forest").n_obstacles == load_scenario(
-        Path(__file__).parents[1] / "problems" / "forest.toml"
-    ).n_obstacles
+    assert (
+        load_scenario("forest").n_obstacles
+        == load_scenario(Path(__file__).parents[1] / "problems" / "forest.toml").n_obstacles
+    )
 
 
 BAD = [

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from auvopt.planning.narrowphase import box_chord, sphere_chord
+
 __all__ = [
     "BROADPHASE_FROM",
     "MAX_SPAN",
@@ -51,61 +53,6 @@ CELL_FACTOR = 0.7
 
 _PAD = 1e-7
 """Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
-
-
-# --- narrow phase: the exact formulas of kernel._path, one obstacle at a time ------------------
-@numba.njit(cache=True, inline="always")
-def _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, k):
-    return _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, sc[k, 0], sc[k, 1], sc[k, 2], sr[k])
-
-
-@numba.njit(cache=True, inline="always")
-def _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, cx, cy, cz, r):
-    mx, my, mz = ax - cx, ay - cy, az - cz
-    b = dx * mx + dy * my + dz * mz
-    c = mx * mx + my * my + mz * mz - r * r
-    disc = b * b - a * c
-    if disc > 0.0:
-        root = math.sqrt(disc)
-        t1 = min(max((-b - root) / a, 0.0), 1.0)
-        t2 = min(max((-b + root) / a, 0.0), 1.0)
-        return (t2 - t1) * seg
-    return 0.0
-
-
-@numba.njit(cache=True, inline="always")
-def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
-    return _box_len_v(ax, ay, az, dx, dy, dz, seg, blo[k], bhi[k])
-
-
-@numba.njit(cache=True, inline="always")
-def _box_len_v(ax, ay, az, dx, dy, dz, seg, blo, bhi):
-    t0 = 0.0
-    t1 = 1.0
-    for d in range(3):
-        if d == 0:
-            p, q = ax, dx
-        elif d == 1:
-            p, q = ay, dy
-        else:
-            p, q = az, dz
-        lo, hi = blo[d], bhi[d]
-        if q == 0.0:
-            if p <= lo or p >= hi:
-                t1 = -1.0
-                break
-        else:
-            ta = (lo - p) / q
-            tb = (hi - p) / q
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-        if t1 <= t0:
-            break
-    if t1 > t0:
-        return (t1 - t0) * seg
-    return 0.0
 
 
 # --- the grid ----------------------------------------------------------------------------------
@@ -177,10 +124,21 @@ class ObstacleGrid:
     big: np.ndarray
     """int32 obstacles checked by every query (AABB over ``MAX_SPAN`` cells)."""
     occupied: np.ndarray
-    """uint8 bit set, bit c: cell c has items (a cache-resident test before ``cell_start``)."""
-    item: np.ndarray
-    """(n_items, 6) copy of each item's obstacle in cell order (sphere: centre, radius, 0, 0;
-    box: lower, upper): a cell's obstacles are read from contiguous memory."""
+    """uint8 bit set, bit c: cell c has items (a cache-resident test before the starts)."""
+    sphere_start: np.ndarray
+    """(n_cells + 1,) int32: the spheres of cell c are rows ``sphere_start[c]:sphere_start[c + 1]``
+    of ``sphere_item`` and ``sphere_id``."""
+    sphere_item: np.ndarray
+    """(n_sphere_items, 4) copy of each binned sphere in cell order (centre, radius; m): a cell's
+    spheres are read from contiguous memory, 32 B each."""
+    sphere_id: np.ndarray
+    """int32 sphere index of each row of ``sphere_item``."""
+    box_start: np.ndarray
+    """(n_cells + 1,) int32, as ``sphere_start`` for the boxes."""
+    box_item: np.ndarray
+    """(n_box_items, 6) copy of each binned box in cell order (lower, upper corner; m)."""
+    box_id: np.ndarray
+    """int32 box index of each row of ``box_item``."""
 
     @property
     def n_obstacles(self) -> int:
@@ -189,8 +147,18 @@ class ObstacleGrid:
     @property
     def nbytes(self) -> int:
         """Memory held by the grid's own arrays (bytes)."""
-        return sum(
-            a.nbytes for a in (self.cell_start, self.cell_items, self.big, self.occupied, self.item)
+        return sum(a.nbytes for a in (self.cell_start, self.cell_items, self.big, *self._cells()))
+
+    def _cells(self):
+        """The arrays of the inside-length traversal (after :meth:`_arrays`)."""
+        return (
+            self.occupied,
+            self.sphere_start,
+            self.sphere_item,
+            self.sphere_id,
+            self.box_start,
+            self.box_item,
+            self.box_id,
         )
 
     def _arrays(self):
@@ -224,13 +192,25 @@ class ObstacleGrid:
         """Inside length (m) of each path ``W`` ``(N, n_pts, 3)`` summed over its segments."""
         W, bad = _finite_rows(W)
         out = np.empty(W.shape[0])
-        if W.shape[0] >= PARALLEL_FROM:
+        if self._parallel(W):
             n_chunks = 4 * numba.get_num_threads()
-            _inside_parallel(W, *self._arrays(), self.occupied, self.item, n_chunks, out)
+            _inside_parallel(W, *self._arrays(), *self._cells(), n_chunks, out)
         else:
-            _inside_chunk(W, *self._arrays(), self.occupied, self.item, 0, W.shape[0], out)
+            _inside_chunk(W, *self._arrays(), *self._cells(), 0, W.shape[0], out)
         out[bad] = np.nan
         return out
+
+    def _parallel(self, W) -> bool:
+        """Whether the traversal of ``W`` is worth splitting over the cores: at least
+        ``PARALLEL_FROM`` paths, or about ``PARALLEL_CELLS`` cell steps (the segments' extents
+        in cells, summed: the traversal's cost)."""
+        if W.shape[0] >= PARALLEL_FROM:
+            return True
+        if W.shape[0] < 2 or numba.get_num_threads() < 2:
+            return False
+        return float(np.abs(np.diff(W, axis=1)).sum(axis=(0, 1)) @ (1.0 / self.cell)) >= (
+            PARALLEL_CELLS
+        )
 
     def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
         """Smallest distance (m) from each path ``W`` ``(N, n_pts, 3)`` to an obstacle surface.
@@ -283,6 +263,10 @@ def _finite_rows(W):
 PARALLEL_FROM = 2048
 """Batches at least this large are split over the cores (as in :mod:`auvopt.planning.kernel`)."""
 
+PARALLEL_CELLS = 20_000
+"""Smaller batches are split over the cores from about this many cell steps of traversal (a few
+hundred µs of work: far more than the threads' start-up)."""
+
 
 def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
     lo = np.concatenate([sphere_c - sphere_r[:, None], box_lo]).reshape(-1, 3)
@@ -320,13 +304,25 @@ def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = Non
     dims = np.maximum(np.ceil(ext / h), 1).astype(np.int64)
     cell = np.maximum(ext / dims, 1e-9)
     start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN, _PAD * float(cell.max()))
-    nonempty = np.diff(start) > 0
-    occupied = np.packbits(nonempty, bitorder="little")
-    table = np.zeros((len(lo), 6))
-    table[: len(sr), 0:3], table[: len(sr), 3] = sc, sr
-    table[len(sr) :, 0:3], table[len(sr) :, 3:6] = blo, bhi
-    item = np.ascontiguousarray(table[items])
-    return ObstacleGrid(sc, sr, blo, bhi, org, cell, dims, start, items, big, occupied, item)
+    n_cells = len(start) - 1
+    if start[-1] >= 2**31:
+        raise ValueError(f"{start[-1]} grid items: too many for int32 (cell_size = {h!r} m)")
+    occupied = np.packbits(np.diff(start) > 0, bitorder="little")
+    cell_of = np.repeat(np.arange(n_cells), np.diff(start))
+    is_sphere = items < len(sr)
+
+    def split(mask, table, offset):
+        counts = np.bincount(cell_of[mask], minlength=n_cells)
+        first = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        ids = (items[mask] - offset).astype(np.int32)
+        return first, np.ascontiguousarray(table[ids]), ids
+
+    s_start, s_item, s_id = split(is_sphere, np.column_stack([sc, sr]), 0)
+    b_start, b_item, b_id = split(~is_sphere, np.column_stack([blo, bhi]), len(sr))
+    return ObstacleGrid(
+        sc, sr, blo, bhi, org, cell, dims, start, items, big, occupied,
+        s_start, s_item, s_id, b_start, b_item, b_id,
+    )  # fmt: skip
 
 
 # --- the walk ----------------------------------------------------------------------------------
@@ -372,57 +368,23 @@ def _insert_sorted(buf, val, n, o, v):
 
 
 @numba.njit(cache=True, inline="always")
-def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid, buf, val, n):
-    """One item met by the walk.  mode 0: if the segment's inside length in obstacle o is not 0,
-    insert (o, length) into the sorted ``buf``/``val`` (once per o); mode 1: append o to ``buf``
-    once (``stamp``).  Returns the new count."""
-    if mode == 1:
-        if stamp[o] != sid:
-            stamp[o] = sid
-            buf[n] = o
-            n += 1
-        return n
-    ns = sr.shape[0]
-    if o < ns:
-        if a > 0.0:
-            v = _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, o)
-        else:
-            v = 0.0
-    else:
-        v = _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, o - ns)
-    return _insert_sorted(buf, val, n, o, v)
-
-
-@numba.njit(cache=True, inline="always")
-def _visit_item(o, ns, ax, ay, az, dx, dy, dz, a, seg, item, m, buf, val, n):
-    """Mode-0 :func:`_visit` reading the obstacle from its copy ``item[m]`` in cell order:
-    spheres ``(cx, cy, cz, r, -, -)``, boxes ``(lo, hi)``."""
-    if o < ns:
-        if a > 0.0:
-            v = _sphere_len_v(
-                ax, ay, az, dx, dy, dz, a, seg, item[m, 0], item[m, 1], item[m, 2], item[m, 3]
-            )
-        else:
-            v = 0.0
-    else:
-        v = _box_len_v(ax, ay, az, dx, dy, dz, seg, item[m, 0:3], item[m, 3:6])
-    return _insert_sorted(buf, val, n, o, v)
+def _stamp(o, stamp, sid, buf, n):
+    """Append obstacle ``o`` to ``buf[:n]`` unless this query (``sid``) met it already."""
+    if stamp[o] != sid:
+        stamp[o] = sid
+        buf[n] = o
+        n += 1
+    return n
 
 
 @numba.njit(cache=True)
-def _walk(
-    mode, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi,
-    org, cell, dims, cstart, citems, big, stamp, sid, buf, val,
-):  # fmt: skip
-    """Walk the cells within ``pad`` of the segment, :func:`_visit` each item; returns the count
-    of ``buf`` (mode 0: distinct obstacles with a non-zero inside length, sorted; mode 1: every
-    obstacle met, once)."""
-    a = dx * dx + dy * dy + dz * dz
-    seg = math.sqrt(a)
+def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+             stamp, sid, buf):  # fmt: skip
+    """Obstacles binned in cells within ``pad`` of the segment, each once -> ``buf[:n]``; the
+    cells are walked by nested slab intervals (x, then y, then z, each widened by ``pad``)."""
     n = 0
     for j in range(big.shape[0]):
-        n = _visit(big[j], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid,
-                   buf, val, n)  # fmt: skip
+        n = _stamp(big[j], stamp, sid, buf, n)
     nx, ny, nz = dims[0], dims[1], dims[2]
     gx1 = org[0] + nx * cell[0]
     gy1 = org[1] + ny * cell[1]
@@ -453,17 +415,8 @@ def _walk(
             for iz in range(k0, k1 + 1):
                 c = (ix * ny + iy) * nz + iz
                 for m in range(cstart[c], cstart[c + 1]):
-                    n = _visit(citems[m], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi,
-                               stamp, sid, buf, val, n)  # fmt: skip
+                    n = _stamp(citems[m], stamp, sid, buf, n)
     return n
-
-
-@numba.njit(cache=True)
-def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
-             stamp, sid, buf):  # fmt: skip
-    """Obstacles binned in cells within ``pad`` of the segment (each once) -> ``buf[:n]``."""
-    return _walk(1, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart,
-                 citems, big, stamp, sid, buf, sr)  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
@@ -477,34 +430,29 @@ def _dda_axis(p, q, o, c, i):
 
 
 @numba.njit(cache=True)
-def _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item,
-         stamp, buf, val):  # fmt: skip
-    """Mode-0 walk by cell traversal (Amanatides & Woo 1987): the cells the segment passes, in
-    order.  Rounding at a cell boundary is covered by the binning pad (``_PAD``)."""
-    a = dx * dx + dy * dy + dz * dz
-    seg = math.sqrt(a)
-    n = 0
-    for j in range(big.shape[0]):
-        n = _visit(big[j], 0, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, 0,
-                   buf, val, n)  # fmt: skip
+def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
+    """The occupied cells the segment passes, in order (Amanatides & Woo 1987) -> ``cells[:n]``;
+    returns n.  Rounding at a cell boundary is covered by the binning pad (``_PAD``).  Only the
+    bit set is read here, so the cells' item rows are then fetched in one batch of independent
+    loads (which the processor overlaps) rather than one dependent miss per step."""
     nx, ny, nz = dims[0], dims[1], dims[2]
     t0, t1 = _slab(ax, dx, org[0], org[0] + nx * cell[0], 0.0, 1.0)
     t0, t1 = _slab(ay, dy, org[1], org[1] + ny * cell[1], t0, t1)
     t0, t1 = _slab(az, dz, org[2], org[2] + nz * cell[2], t0, t1)
     if t0 > t1:
-        return n
+        return 0
     ix = min(max(int(math.floor((ax + t0 * dx - org[0]) / cell[0])), 0), nx - 1)
     iy = min(max(int(math.floor((ay + t0 * dy - org[1]) / cell[1])), 0), ny - 1)
     iz = min(max(int(math.floor((az + t0 * dz - org[2]) / cell[2])), 0), nz - 1)
     sx, tx, ddx = _dda_axis(ax, dx, org[0], cell[0], ix)
     sy, ty, ddy = _dda_axis(ay, dy, org[1], cell[1], iy)
     sz, tz, ddz = _dda_axis(az, dz, org[2], cell[2], iz)
+    n = 0
     while True:
         c = (ix * ny + iy) * nz + iz
         if occ[c >> 3] & (1 << (c & 7)):
-            for m in range(cstart[c], cstart[c + 1]):
-                n = _visit_item(citems[m], sr.shape[0], ax, ay, az, dx, dy, dz, a, seg, item, m,
-                       buf, val, n)  # fmt: skip
+            cells[n] = c
+            n += 1
         if tx <= ty and tx <= tz:
             if tx > t1:
                 break
@@ -530,13 +478,64 @@ def _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, cite
 
 
 @numba.njit(cache=True)
+def _segment_inside(
+    ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
+    occ, s_start, s_item, s_id, b_start, b_item, b_id, cells, buf, val,
+):  # fmt: skip
+    """Distinct obstacles the segment enters, sorted by index, with their inside lengths (m)
+    -> ``buf[:n]``, ``val[:n]`` (the brute force's order: spheres, then boxes); returns n."""
+    a = dx * dx + dy * dy + dz * dz
+    seg = math.sqrt(a)
+    ns = sr.shape[0]
+    n = 0
+    for j in range(big.shape[0]):
+        o = big[j]
+        if o < ns:
+            if a > 0.0:
+                v = sphere_chord(
+                    ax, ay, az, dx, dy, dz, a, seg, sc[o, 0], sc[o, 1], sc[o, 2], sr[o]
+                )
+                if v != 0.0:
+                    n = _insert_sorted(buf, val, n, o, v)
+        else:
+            k = o - ns
+            v = box_chord(ax, ay, az, dx, dy, dz, seg, blo[k, 0], blo[k, 1], blo[k, 2],
+                          bhi[k, 0], bhi[k, 1], bhi[k, 2])  # fmt: skip
+            if v != 0.0:
+                n = _insert_sorted(buf, val, n, o, v)
+    n_cells = _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells)
+    if a > 0.0:
+        for j in range(n_cells):
+            c = cells[j]
+            for m in range(s_start[c], s_start[c + 1]):
+                v = sphere_chord(
+                    ax, ay, az, dx, dy, dz, a, seg, s_item[m, 0], s_item[m, 1], s_item[m, 2],
+                    s_item[m, 3],
+                )  # fmt: skip
+                if v != 0.0:
+                    n = _insert_sorted(buf, val, n, s_id[m], v)
+    if b_item.shape[0] > 0:
+        for j in range(n_cells):
+            c = cells[j]
+            for m in range(b_start[c], b_start[c + 1]):
+                v = box_chord(
+                    ax, ay, az, dx, dy, dz, seg, b_item[m, 0], b_item[m, 1], b_item[m, 2],
+                    b_item[m, 3], b_item[m, 4], b_item[m, 5],
+                )  # fmt: skip
+                if v != 0.0:
+                    n = _insert_sorted(buf, val, n, ns + b_id[m], v)
+    return n
+
+
+@numba.njit(cache=True)
 def _inside_chunk(
-    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, i0, i1, out
-):
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+    occ, s_start, s_item, s_id, b_start, b_item, b_id, i0, i1, out,
+):  # fmt: skip
     K = sr.shape[0] + blo.shape[0]
-    stamp = np.empty(0, dtype=np.int64)
     buf = np.empty(K, dtype=np.int32)
     val = np.empty(K)
+    cells = np.empty(dims[0] + dims[1] + dims[2] + 1, dtype=np.int64)
     n_seg = W.shape[1] - 1
     for i in range(i0, i1):
         inside = 0.0
@@ -545,8 +544,9 @@ def _inside_chunk(
             dx = W[i, s + 1, 0] - ax
             dy = W[i, s + 1, 1] - ay
             dz = W[i, s + 1, 2] - az
-            n = _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems,
-                     big, occ, item, stamp, buf, val)  # fmt: skip
+            n = _segment_inside(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
+                                occ, s_start, s_item, s_id, b_start, b_item, b_id, cells, buf,
+                                val)  # fmt: skip
             for m in range(n):
                 inside += val[m]
         out[i] = inside
@@ -554,15 +554,14 @@ def _inside_chunk(
 
 @numba.njit(cache=True, parallel=True)
 def _inside_parallel(
-    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, n_chunks, out
-):
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+    occ, s_start, s_item, s_id, b_start, b_item, b_id, n_chunks, out,
+):  # fmt: skip
     N = W.shape[0]
     for c in numba.prange(n_chunks):
-        lo = c * N // n_chunks
-        hi = (c + 1) * N // n_chunks
-        _inside_chunk(
-            W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, lo, hi, out
-        )
+        _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+                      occ, s_start, s_item, s_id, b_start, b_item, b_id,
+                      c * N // n_chunks, (c + 1) * N // n_chunks, out)  # fmt: skip
 
 
 # --- clearance ---------------------------------------------------------------------------------

@@ -2,8 +2,9 @@
 
 The formulas are those of :mod:`auvopt.planning.geometry` (the numpy reference, which the tests
 compare this kernel against), written as one loop per path so that no temporary arrays are
-allocated.  Compilation is cached on disk (``cache=True``), so only the very first import on a
-machine pays for it; :func:`warm_up` compiles eagerly.
+allocated; the inside lengths are the shared helpers of :mod:`auvopt.planning.narrowphase` (the
+broad phase runs the same ones).  Compilation is cached on disk (``cache=True``), so only the
+very first import on a machine pays for it; :func:`warm_up` compiles eagerly.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import math
 
 import numba
 import numpy as np
+
+from auvopt.planning.narrowphase import box_chord, sphere_chord
 
 __all__ = ["evaluate_paths", "warm_up"]
 
@@ -42,45 +45,19 @@ def _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i):
         a = dx * dx + dy * dy + dz * dz
         seg = math.sqrt(a)
         length += seg
-        # spheres: chord of the clipped segment
+        # spheres: chord of the clipped segment; boxes: slab method on the open box
         if a > 0.0:
             for k in range(sr.shape[0]):
-                mx, my, mz = ax - sc[k, 0], ay - sc[k, 1], az - sc[k, 2]
-                b = dx * mx + dy * my + dz * mz
-                c = mx * mx + my * my + mz * mz - sr[k] * sr[k]
-                disc = b * b - a * c
-                if disc > 0.0:
-                    root = math.sqrt(disc)
-                    t1 = min(max((-b - root) / a, 0.0), 1.0)
-                    t2 = min(max((-b + root) / a, 0.0), 1.0)
-                    inside += (t2 - t1) * seg
-        # boxes: slab method on the open box
+                v = sphere_chord(
+                    ax, ay, az, dx, dy, dz, a, seg, sc[k, 0], sc[k, 1], sc[k, 2], sr[k]
+                )
+                if v != 0.0:
+                    inside += v
         for k in range(blo.shape[0]):
-            t0 = 0.0
-            t1 = 1.0
-            for d in range(3):
-                if d == 0:
-                    p, q = ax, dx
-                elif d == 1:
-                    p, q = ay, dy
-                else:
-                    p, q = az, dz
-                lo, hi = blo[k, d], bhi[k, d]
-                if q == 0.0:
-                    if p <= lo or p >= hi:
-                        t1 = -1.0
-                        break
-                else:
-                    ta = (lo - p) / q
-                    tb = (hi - p) / q
-                    if ta > tb:
-                        ta, tb = tb, ta
-                    t0 = max(t0, ta)
-                    t1 = min(t1, tb)
-                if t1 <= t0:
-                    break
-            if t1 > t0:
-                inside += (t1 - t0) * seg
+            v = box_chord(ax, ay, az, dx, dy, dz, seg, blo[k, 0], blo[k, 1], blo[k, 2],
+                          bhi[k, 0], bhi[k, 1], bhi[k, 2])  # fmt: skip
+            if v != 0.0:
+                inside += v
         # angles (a zero horizontal segment keeps the previous heading)
         h = math.sqrt(dx * dx + dy * dy)
         psi = math.atan2(dy, dx) if h > 0.0 else psi_prev

@@ -42,10 +42,11 @@ def _paths(seed, n, n_pts, extent=100.0):
     n_sph=st.integers(0, 120),
     n_box=st.integers(0, 120),
     cell=st.one_of(st.none(), st.floats(0.5, 200.0)),
+    centre=st.one_of(st.none(), st.tuples(st.floats(0.5, 200.0), st.floats(0.5, 200.0))),
 )
-def test_inside_length_is_bit_identical_to_brute_force(seed, n_sph, n_box, cell):
+def test_inside_length_is_bit_identical_to_brute_force(seed, n_sph, n_box, cell, centre):
     sc, sr, lo, hi = _obstacles(seed, n_sph, n_box)
-    grid = build_grid(sc, sr, lo, hi, cell_size=cell)
+    grid = build_grid(sc, sr, lo, hi, cell_size=cell, centre_size=centre)
     W = _paths(seed + 1, 12, 5)
     brute = kernel.evaluate_paths(W, sc, sr, lo, hi, 1.0, 1.0)[:, 2]
     assert np.array_equal(grid.path_inside_length(W), brute)
@@ -184,3 +185,45 @@ def test_non_finite_paths_give_nan_not_a_hang():
     assert np.array_equal(got[ok], brute[ok])
     assert np.isnan(grid.path_clearance(W)[[1, 4]]).all()
     assert np.isnan(grid.min_signed_distance(W[1]))
+
+
+def test_both_tiers_are_used_and_bit_identical():
+    # many small spheres and boxes (centre tier) and a few huge ones (wide tier: beyond
+    # REACH_CAP x the 99th-percentile half-extent)
+    sc, sr, lo, hi = _obstacles(21, 400, 300, extent=300.0, size=3.0)
+    sr[:3] = [60.0, 45.0, 80.0]
+    hi[:2] = lo[:2] + [[150.0, 20.0, 90.0], [10.0, 120.0, 10.0]]
+    grid = build_grid(sc, sr, lo, hi)
+    assert len(grid.wide_id) > 0 and grid.sphere_item.shape[1] > 300 and len(grid.box_id) > 200
+    assert grid.reach < 10.0  # the huge ones do not widen the centre walk
+    wide = set(grid.wide_id.tolist()) | set(grid.big.tolist())  # big: over MAX_SPAN cells
+    assert {0, 1, 2, 400, 401} <= wide and wide.isdisjoint(grid.sphere_id.tolist())
+    W = _paths(22, 40, 7, extent=300.0)
+    brute = kernel.evaluate_paths(W, sc, sr, lo, hi, 1.0, 1.0)[:, 2]
+    got = grid.path_inside_length(W)
+    assert np.array_equal(got, brute) and (got > 0).sum() > 20
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_sph=st.integers(0, 80), n_box=st.integers(0, 80))
+def test_signed_distances_match_the_brute_force_loop(seed, n_sph, n_box):
+    from auvopt.sim.margins import _point_distances
+
+    sc, sr, lo, hi = _obstacles(seed, n_sph, n_box, size=6.0)
+    grid = build_grid(sc, sr, lo, hi)
+    rng = np.random.default_rng(seed)
+    # a wandering trajectory (small steps, inside and outside obstacles) and far jumps
+    P = np.cumsum(rng.normal(0, 2.0, (400, 3)), axis=0) + 50.0
+    P[::50] = rng.uniform(-300, 400, (8, 3))
+    ref = np.full(len(P), np.inf)
+    if n_sph + n_box:
+        _point_distances(P, sc, sr, lo, hi, ref)
+    got = grid.signed_distances(P)
+    assert np.array_equal(got, ref)
+    if n_sph + n_box:
+        assert got.min() == grid.min_signed_distance(P)
+    P[7] = np.nan
+    got = grid.signed_distances(P)
+    assert np.isnan(got[7]) == bool(n_sph + n_box) and np.array_equal(
+        np.delete(got, 7), np.delete(ref, 7)
+    )

@@ -51,6 +51,23 @@ CELL_FACTOR = 0.7
 """Default cell edge = this x ``max(cbrt(V / K), median AABB edge)``: measured best of
 0.25–1 at 1,000, 10,000 and 100,000 random spheres (``docs/guide/large-scenes.md``)."""
 
+CENTRE_XY = 5.0
+"""Default x-y cell edge of the centre tier = this x ``cbrt(V / K)``, at least 4x the 99th
+percentile of the half-extents: measured best of 3–10 at 1,000, 10,000 and 100,000 random
+spheres (``docs/guide/large-scenes.md``)."""
+
+CENTRE_Z = 32.0
+"""The centre tier's z cell edge is its x-y edge / this (a run of z cells costs one range)."""
+
+REACH_CAP = 2.0
+"""The centre tier takes the obstacles with a half-extent at most this x the 99th percentile of
+all half-extents (and at most half its x-y cell): a few huge obstacles must not widen every
+walk."""
+
+_BLOCK = 64
+"""A run of centre-tier spheres is tested in blocks of this many: first the discriminant of
+every row (a branch-free loop), then the exact chord for the few with a positive one."""
+
 _PAD = 1e-7
 """Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
 
@@ -123,22 +140,35 @@ class ObstacleGrid:
     """int32 obstacle indices."""
     big: np.ndarray
     """int32 obstacles checked by every query (AABB over ``MAX_SPAN`` cells)."""
-    occupied: np.ndarray
-    """uint8 bit set, bit c: cell c has items (a cache-resident test before the starts)."""
+    reach: float
+    """Pad (m) of the centre tier's walk: the largest half-extent of its obstacles, widened."""
+    centre_cell: np.ndarray
+    """(3,) the centre tier's cell edges (m), its own grid from ``origin``: wide in x and y,
+    thin in z (a run of z cells is one contiguous block of rows, so thin z cells cost nothing
+    to walk and keep a segment's candidates to its depth band)."""
+    centre_dims: np.ndarray
+    """(3,) int64 the centre tier's cells per axis."""
     sphere_start: np.ndarray
-    """(n_cells + 1,) int32: the spheres of cell c are rows ``sphere_start[c]:sphere_start[c + 1]``
-    of ``sphere_item`` and ``sphere_id``."""
+    """(n_cells + 1,) int32, centre tier: the spheres whose *centre* lies in cell c are rows
+    ``sphere_start[c]:sphere_start[c + 1]`` of ``sphere_item`` and ``sphere_id``."""
     sphere_item: np.ndarray
-    """(n_sphere_items, 4) copy of each binned sphere in cell order (centre, radius; m): a cell's
-    spheres are read from contiguous memory, 32 B each."""
+    """(4, n_centre_spheres) each centre-tier sphere once, in cell order: rows x, y, z of the
+    centre and the radius (m); structure of arrays, so a run's first pass vectorises."""
     sphere_id: np.ndarray
     """int32 sphere index of each row of ``sphere_item``."""
     box_start: np.ndarray
-    """(n_cells + 1,) int32, as ``sphere_start`` for the boxes."""
+    """(n_cells + 1,) int32, as ``sphere_start`` for the centre-tier boxes."""
     box_item: np.ndarray
-    """(n_box_items, 6) copy of each binned box in cell order (lower, upper corner; m)."""
+    """(n_centre_boxes, 6) each centre-tier box once, in cell order (lower, upper corner; m)."""
     box_id: np.ndarray
     """int32 box index of each row of ``box_item``."""
+    wide_occupied: np.ndarray
+    """uint8 bit set, bit c: cell c holds wide-tier obstacles."""
+    wide_start: np.ndarray
+    """(n_cells + 1,) int32, wide tier (binned by AABB): obstacles of cell c are
+    ``wide_id[wide_start[c]:wide_start[c + 1]]``."""
+    wide_id: np.ndarray
+    """int32 obstacle indices of the wide tier."""
 
     @property
     def n_obstacles(self) -> int:
@@ -147,18 +177,24 @@ class ObstacleGrid:
     @property
     def nbytes(self) -> int:
         """Memory held by the grid's own arrays (bytes)."""
-        return sum(a.nbytes for a in (self.cell_start, self.cell_items, self.big, *self._cells()))
+        arrays = (self.cell_start, self.cell_items, self.big, *self._cells()[3:])
+        return sum(a.nbytes for a in arrays)
 
     def _cells(self):
         """The arrays of the inside-length traversal (after :meth:`_arrays`)."""
         return (
-            self.occupied,
+            self.reach,
+            self.centre_cell,
+            self.centre_dims,
             self.sphere_start,
             self.sphere_item,
             self.sphere_id,
             self.box_start,
             self.box_item,
             self.box_id,
+            self.wide_occupied,
+            self.wide_start,
+            self.wide_id,
         )
 
     def _arrays(self):
@@ -192,25 +228,13 @@ class ObstacleGrid:
         """Inside length (m) of each path ``W`` ``(N, n_pts, 3)`` summed over its segments."""
         W, bad = _finite_rows(W)
         out = np.empty(W.shape[0])
-        if self._parallel(W):
+        if W.shape[0] >= PARALLEL_FROM:
             n_chunks = 4 * numba.get_num_threads()
             _inside_parallel(W, *self._arrays(), *self._cells(), n_chunks, out)
         else:
             _inside_chunk(W, *self._arrays(), *self._cells(), 0, W.shape[0], out)
         out[bad] = np.nan
         return out
-
-    def _parallel(self, W) -> bool:
-        """Whether the traversal of ``W`` is worth splitting over the cores: at least
-        ``PARALLEL_FROM`` paths, or about ``PARALLEL_CELLS`` cell steps (the segments' extents
-        in cells, summed: the traversal's cost)."""
-        if W.shape[0] >= PARALLEL_FROM:
-            return True
-        if W.shape[0] < 2 or numba.get_num_threads() < 2:
-            return False
-        return float(np.abs(np.diff(W, axis=1)).sum(axis=(0, 1)) @ (1.0 / self.cell)) >= (
-            PARALLEL_CELLS
-        )
 
     def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
         """Smallest distance (m) from each path ``W`` ``(N, n_pts, 3)`` to an obstacle surface.
@@ -248,6 +272,21 @@ class ObstacleGrid:
             return math.nan
         return float(_min_signed(P, *self._arrays()))
 
+    def signed_distances(self, points) -> np.ndarray:
+        """Signed distance (m) of each point ``(N, 3)`` to its nearest obstacle (negative inside;
+        ``inf`` without obstacles, NaN for a non-finite point): the formulas of
+        :meth:`min_signed_distance`, point by point.  Each search starts at the previous point's
+        distance plus the step between them, so a densely sampled trajectory costs a few cells
+        per sample."""
+        P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.full(len(P), math.inf)
+        if self.n_obstacles and len(P):
+            ok = np.isfinite(P).all(axis=1)
+            _signed_each(np.ascontiguousarray(P[ok]), *self._arrays(), out_ok := out[ok])
+            out[ok] = out_ok
+            out[~ok] = math.nan
+        return out
+
 
 def _finite_rows(W):
     """``W`` as C-contiguous float64 with its non-finite paths zeroed (their result is set to
@@ -263,10 +302,6 @@ def _finite_rows(W):
 PARALLEL_FROM = 2048
 """Batches at least this large are split over the cores (as in :mod:`auvopt.planning.kernel`)."""
 
-PARALLEL_CELLS = 20_000
-"""Smaller batches are split over the cores from about this many cell steps of traversal (a few
-hundred µs of work: far more than the threads' start-up)."""
-
 
 def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
     lo = np.concatenate([sphere_c - sphere_r[:, None], box_lo]).reshape(-1, 3)
@@ -274,7 +309,9 @@ def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
     return lo, hi
 
 
-def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None) -> ObstacleGrid:
+def build_grid(
+    sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None, centre_size=None
+) -> ObstacleGrid:
     """Bin the obstacles into a uniform grid.
 
     ``cell_size`` (m) defaults to ``CELL_FACTOR * max(cbrt(V / K), median AABB edge)``, V the
@@ -304,25 +341,69 @@ def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = Non
     dims = np.maximum(np.ceil(ext / h), 1).astype(np.int64)
     cell = np.maximum(ext / dims, 1e-9)
     start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN, _PAD * float(cell.max()))
-    n_cells = len(start) - 1
+    if centre_size is None:
+        spacing = float(np.cbrt(np.prod(ext) / max(K, 1)))
+        big_half = float(np.quantile(_half(sc, sr, blo, bhi), 0.99)) if K else 0.0
+        h_xy = max(CENTRE_XY * spacing, 4.0 * big_half)
+        centre_size = (h_xy, h_xy / CENTRE_Z)
     if start[-1] >= 2**31:
         raise ValueError(f"{start[-1]} grid items: too many for int32 (cell_size = {h!r} m)")
-    occupied = np.packbits(np.diff(start) > 0, bitorder="little")
-    cell_of = np.repeat(np.arange(n_cells), np.diff(start))
-    is_sphere = items < len(sr)
-
-    def split(mask, table, offset):
-        counts = np.bincount(cell_of[mask], minlength=n_cells)
-        first = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
-        ids = (items[mask] - offset).astype(np.int32)
-        return first, np.ascontiguousarray(table[ids]), ids
-
-    s_start, s_item, s_id = split(is_sphere, np.column_stack([sc, sr]), 0)
-    b_start, b_item, b_id = split(~is_sphere, np.column_stack([blo, bhi]), len(sr))
     return ObstacleGrid(
-        sc, sr, blo, bhi, org, cell, dims, start, items, big, occupied,
-        s_start, s_item, s_id, b_start, b_item, b_id,
+        sc, sr, blo, bhi, org, cell, dims, start, items, big,
+        *_tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size),
     )  # fmt: skip
+
+
+def _half(sc, sr, blo, bhi):
+    """Largest half-extent (m) of each obstacle (sphere: radius)."""
+    return np.concatenate([sr, 0.5 * (bhi - blo).max(axis=1)])
+
+
+def _tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size):
+    """The inside-length structures: the centre tier (obstacles of half-extent at most half the
+    centre grid's x-y cell, each binned once, by its centre, in a grid of its own) and the wide
+    tier (the others, binned by AABB, out of ``start``/``items``)."""
+    n_s, n_cells = len(sr), len(start) - 1
+    K = len(sr) + len(blo)
+    half = _half(sc, sr, blo, bhi)
+    centre = np.concatenate([sc, 0.5 * (blo + bhi)]).reshape(-1, 3)
+    h_xy, h_z = centre_size
+    cap = max(MAX_CELLS_PER_OBSTACLE * K, 1)
+    while True:
+        c_dims = np.maximum(np.ceil(ext / np.array([h_xy, h_xy, h_z])), 1).astype(np.int64)
+        if np.prod(c_dims) <= cap:
+            break
+        h_z = min(h_z * 1.25, h_xy)
+        if h_z == h_xy:
+            h_xy *= 1.25
+    c_cell = np.maximum(ext / c_dims, 1e-9)
+    cap_half = REACH_CAP * float(np.quantile(half, 0.99)) if K else 0.0
+    small = half <= min(0.5 * float(min(c_cell[0], c_cell[1])), cap_half)
+    small[big] = False
+    reach = (float(half[small].max()) if small.any() else 0.0) + _PAD * float(c_cell.max())
+    idx = np.clip(np.floor((centre - org) / c_cell).astype(np.int64), 0, c_dims - 1)
+    flat = (idx[:, 0] * c_dims[1] + idx[:, 1]) * c_dims[2] + idx[:, 2]
+    n_centre = int(np.prod(c_dims))
+
+    def centre_rows(ids, table, offset):
+        key = flat[ids + offset]
+        order = np.argsort(key, kind="stable")
+        counts = np.bincount(key, minlength=n_centre)
+        first = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        rows = ids[order]
+        return first, np.ascontiguousarray(table[rows]), rows.astype(np.int32)
+
+    s_tier = centre_rows(np.flatnonzero(small[:n_s]), np.column_stack([sc, sr]).reshape(-1, 4), 0)
+    s_tier = (s_tier[0], np.ascontiguousarray(s_tier[1].T), s_tier[2])  # rows of x, y, z, r
+    b_tier = centre_rows(
+        np.flatnonzero(small[n_s:]), np.column_stack([blo, bhi]).reshape(-1, 6), n_s
+    )
+    wide = ~small[items]
+    counts = np.bincount(np.repeat(np.arange(n_cells), np.diff(start))[wide], minlength=n_cells)
+    w_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    w_occ = np.packbits(counts > 0, bitorder="little")
+    w_id = items[wide].astype(np.int32)
+    return (reach, c_cell, c_dims, *s_tier, *b_tier, w_occ, w_start, w_id)
 
 
 # --- the walk ----------------------------------------------------------------------------------
@@ -429,7 +510,7 @@ def _dda_axis(p, q, o, c, i):
     return 0, math.inf, math.inf
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
     """The occupied cells the segment passes, in order (Amanatides & Woo 1987) -> ``cells[:n]``;
     returns n.  Rounding at a cell boundary is covered by the binning pad (``_PAD``).  Only the
@@ -477,47 +558,108 @@ def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
     return n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def _insert_chord(o, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val, n):
+    """Insert obstacle ``o``'s inside length (read from the obstacle arrays) into the buffer."""
+    ns = sr.shape[0]
+    if o < ns:
+        if a > 0.0:
+            v = sphere_chord(ax, ay, az, dx, dy, dz, a, seg, sc[o, 0], sc[o, 1], sc[o, 2], sr[o])
+            if v != 0.0:
+                n = _insert_sorted(buf, val, n, o, v)
+        return n
+    k = o - ns
+    v = box_chord(ax, ay, az, dx, dy, dz, seg, blo[k, 0], blo[k, 1], blo[k, 2],
+                  bhi[k, 0], bhi[k, 1], bhi[k, 2])  # fmt: skip
+    if v != 0.0:
+        n = _insert_sorted(buf, val, n, o, v)
+    return n
+
+
+@numba.njit(cache=True, inline="always")
 def _segment_inside(
     ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
-    occ, s_start, s_item, s_id, b_start, b_item, b_id, cells, buf, val,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    cells, buf, val, disc,
 ):  # fmt: skip
     """Distinct obstacles the segment enters, sorted by index, with their inside lengths (m)
-    -> ``buf[:n]``, ``val[:n]`` (the brute force's order: spheres, then boxes); returns n."""
+    -> ``buf[:n]``, ``val[:n]`` (the brute force's order: spheres, then boxes); returns n.
+
+    The ``big`` list; the wide tier along the cells the segment passes; the centre tier in the
+    cells within ``reach`` of it, one contiguous run of rows per (x, y) column."""
     a = dx * dx + dy * dy + dz * dz
     seg = math.sqrt(a)
     ns = sr.shape[0]
     n = 0
     for j in range(big.shape[0]):
-        o = big[j]
-        if o < ns:
+        n = _insert_chord(big[j], ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val, n)
+    if w_id.shape[0] > 0:
+        n_cells = _dda(ax, ay, az, dx, dy, dz, org, cell, dims, w_occ, cells)
+        for j in range(n_cells):
+            c = cells[j]
+            for m in range(w_start[c], w_start[c + 1]):
+                n = _insert_chord(w_id[m], ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi,
+                                  buf, val, n)  # fmt: skip
+    if s_item.shape[1] == 0 and b_item.shape[0] == 0:
+        return n
+    nx, ny, nz = c_dims[0], c_dims[1], c_dims[2]
+    pad = reach
+    t0, t1 = _slab(ax, dx, org[0] - pad, org[0] + nx * c_cell[0] + pad, 0.0, 1.0)
+    t0, t1 = _slab(ay, dy, org[1] - pad, org[1] + ny * c_cell[1] + pad, t0, t1)
+    t0, t1 = _slab(az, dz, org[2] - pad, org[2] + nz * c_cell[2] + pad, t0, t1)
+    if t0 > t1:
+        return n
+    # the nested slab walk of _collect, with reciprocals instead of divisions (their rounding,
+    # ~1e-16 relative, is far inside the pad's widening of 1e-7 cell)
+    inv_x = 1.0 / dx if dx != 0.0 else 0.0
+    inv_y = 1.0 / dy if dy != 0.0 else 0.0
+    ic0, ic1, ic2 = 1.0 / c_cell[0], 1.0 / c_cell[1], 1.0 / c_cell[2]
+    xa, xb = ax + t0 * dx, ax + t1 * dx
+    i0 = min(max(int(math.floor((min(xa, xb) - pad - org[0]) * ic0)), 0), nx - 1)
+    i1 = min(max(int(math.floor((max(xa, xb) + pad - org[0]) * ic0)), 0), nx - 1)
+    for ix in range(i0, i1 + 1):
+        u0, u1 = t0, t1
+        if dx != 0.0:
+            ta = (org[0] + ix * c_cell[0] - pad - ax) * inv_x
+            tb = (org[0] + (ix + 1) * c_cell[0] + pad - ax) * inv_x
+            u0, u1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+            if u0 > u1:
+                continue
+        ya, yb = ay + u0 * dy, ay + u1 * dy
+        j0 = min(max(int(math.floor((min(ya, yb) - pad - org[1]) * ic1)), 0), ny - 1)
+        j1 = min(max(int(math.floor((max(ya, yb) + pad - org[1]) * ic1)), 0), ny - 1)
+        for iy in range(j0, j1 + 1):
+            v0, v1 = u0, u1
+            if dy != 0.0:
+                ta = (org[1] + iy * c_cell[1] - pad - ay) * inv_y
+                tb = (org[1] + (iy + 1) * c_cell[1] + pad - ay) * inv_y
+                v0, v1 = max(u0, min(ta, tb)), min(u1, max(ta, tb))
+                if v0 > v1:
+                    continue
+            za, zb = az + v0 * dz, az + v1 * dz
+            k0 = min(max(int(math.floor((min(za, zb) - pad - org[2]) * ic2)), 0), nz - 1)
+            k1 = min(max(int(math.floor((max(za, zb) + pad - org[2]) * ic2)), 0), nz - 1)
+            c0 = (ix * ny + iy) * nz + k0
+            c1 = c0 + (k1 - k0) + 1
             if a > 0.0:
-                v = sphere_chord(
-                    ax, ay, az, dx, dy, dz, a, seg, sc[o, 0], sc[o, 1], sc[o, 2], sr[o]
-                )
-                if v != 0.0:
-                    n = _insert_sorted(buf, val, n, o, v)
-        else:
-            k = o - ns
-            v = box_chord(ax, ay, az, dx, dy, dz, seg, blo[k, 0], blo[k, 1], blo[k, 2],
-                          bhi[k, 0], bhi[k, 1], bhi[k, 2])  # fmt: skip
-            if v != 0.0:
-                n = _insert_sorted(buf, val, n, o, v)
-    n_cells = _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells)
-    if a > 0.0:
-        for j in range(n_cells):
-            c = cells[j]
-            for m in range(s_start[c], s_start[c + 1]):
-                v = sphere_chord(
-                    ax, ay, az, dx, dy, dz, a, seg, s_item[m, 0], s_item[m, 1], s_item[m, 2],
-                    s_item[m, 3],
-                )  # fmt: skip
-                if v != 0.0:
-                    n = _insert_sorted(buf, val, n, s_id[m], v)
-    if b_item.shape[0] > 0:
-        for j in range(n_cells):
-            c = cells[j]
-            for m in range(b_start[c], b_start[c + 1]):
+                for q0 in range(s_start[c0], s_start[c1], _BLOCK):
+                    q1 = min(q0 + _BLOCK, s_start[c1])
+                    for m in range(q0, q1):
+                        mx = ax - s_item[0, m]
+                        my = ay - s_item[1, m]
+                        mz = az - s_item[2, m]
+                        b = dx * mx + dy * my + dz * mz
+                        r = s_item[3, m]
+                        disc[m - q0] = b * b - a * (mx * mx + my * my + mz * mz - r * r)
+                    for m in range(q0, q1):
+                        if disc[m - q0] > 0.0:
+                            v = sphere_chord(
+                                ax, ay, az, dx, dy, dz, a, seg, s_item[0, m], s_item[1, m],
+                                s_item[2, m], s_item[3, m],
+                            )  # fmt: skip
+                            if v != 0.0:
+                                n = _insert_sorted(buf, val, n, s_id[m], v)
+            for m in range(b_start[c0], b_start[c1]):
                 v = box_chord(
                     ax, ay, az, dx, dy, dz, seg, b_item[m, 0], b_item[m, 1], b_item[m, 2],
                     b_item[m, 3], b_item[m, 4], b_item[m, 5],
@@ -530,12 +672,14 @@ def _segment_inside(
 @numba.njit(cache=True)
 def _inside_chunk(
     W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
-    occ, s_start, s_item, s_id, b_start, b_item, b_id, i0, i1, out,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    i0, i1, out,
 ):  # fmt: skip
     K = sr.shape[0] + blo.shape[0]
     buf = np.empty(K, dtype=np.int32)
     val = np.empty(K)
     cells = np.empty(dims[0] + dims[1] + dims[2] + 1, dtype=np.int64)
+    disc = np.empty(_BLOCK)
     n_seg = W.shape[1] - 1
     for i in range(i0, i1):
         inside = 0.0
@@ -545,8 +689,8 @@ def _inside_chunk(
             dy = W[i, s + 1, 1] - ay
             dz = W[i, s + 1, 2] - az
             n = _segment_inside(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
-                                occ, s_start, s_item, s_id, b_start, b_item, b_id, cells, buf,
-                                val)  # fmt: skip
+                                reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item,
+                                b_id, w_occ, w_start, w_id, cells, buf, val, disc)  # fmt: skip
             for m in range(n):
                 inside += val[m]
         out[i] = inside
@@ -555,13 +699,15 @@ def _inside_chunk(
 @numba.njit(cache=True, parallel=True)
 def _inside_parallel(
     W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
-    occ, s_start, s_item, s_id, b_start, b_item, b_id, n_chunks, out,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    n_chunks, out,
 ):  # fmt: skip
     N = W.shape[0]
     for c in numba.prange(n_chunks):
         _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
-                      occ, s_start, s_item, s_id, b_start, b_item, b_id,
-                      c * N // n_chunks, (c + 1) * N // n_chunks, out)  # fmt: skip
+                      reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id,
+                      w_occ, w_start, w_id, c * N // n_chunks, (c + 1) * N // n_chunks,
+                      out)  # fmt: skip
 
 
 # --- clearance ---------------------------------------------------------------------------------
@@ -693,6 +839,39 @@ def _min_signed(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big):
         if best <= R or R > 2.0 * diag + far:
             return best
         R *= 4.0
+
+
+@numba.njit(cache=True)
+def _signed_each(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, out):
+    K = sr.shape[0] + blo.shape[0]
+    stamp = np.full(K, -1, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    h = max(cell[0], max(cell[1], cell[2]))
+    diag = _reach(org, cell, dims)
+    sid = 0
+    prev = math.inf
+    for p in range(P.shape[0]):
+        px, py, pz = P[p, 0], P[p, 1], P[p, 2]
+        R = h
+        if p > 0 and prev < math.inf:
+            ex, ey, ez = px - P[p - 1, 0], py - P[p - 1, 1], pz - P[p - 1, 2]
+            R = max(prev + math.sqrt(ex * ex + ey * ey + ez * ez), 1e-3 * h)
+        ex, ey, ez = px - org[0], py - org[1], pz - org[2]
+        far = math.sqrt(ex * ex + ey * ey + ez * ez)
+        while True:
+            n = _collect(
+                px, py, pz, 0.0, 0.0, 0.0, R * (1.0 + _PAD), sc, sr, blo, bhi, org, cell, dims,
+                cstart, citems, big, stamp, sid, buf,
+            )  # fmt: skip
+            sid += 1
+            best = math.inf
+            for m in range(n):
+                best = min(best, _signed_dist(px, py, pz, sc, sr, blo, bhi, buf[m]))
+            if best <= R or R > 2.0 * diag + far:
+                break
+            R *= 4.0
+        out[p] = best
+        prev = best
 
 
 @numba.njit(cache=True)

@@ -137,3 +137,25 @@ def test_default_planner_keeps_every_margin_on_every_shipped_scene(name):
     assert rep.verified, rep.status
     for m in rep.margins.values():
         assert m["clearance"] >= 0.8 * m["margin"]
+
+
+def test_large_scene_margin_distances_use_the_grid_and_equal_the_full_loop():
+    from auvopt.benchmarks.scenes import random_sphere_scene
+    from auvopt.planning.broadphase import BROADPHASE_FROM
+    from auvopt.sim import margins
+    from auvopt.sim.simulate import obstacle_clearance
+
+    sc = random_sphere_scene(3000, seed=5)
+    assert sc.n_obstacles >= BROADPHASE_FROM
+    t = np.linspace(0.0, 1.0, 6000)[:, None]
+    P = sc.start_array + t * (sc.goal_array - sc.start_array) + np.sin(30 * t) * [40.0, -25.0, 8.0]
+    c, r = sc.sphere_arrays(inflated=False)
+    lo, hi = sc.box_arrays(inflated=False)
+    ref = np.full(len(P), np.inf)
+    margins._point_distances(P, c, r, lo.reshape(-1, 3), hi.reshape(-1, 3), ref)
+    got = margins.obstacle_distances(P, sc)
+    assert np.array_equal(got, ref) and (got < sc.safety_margin).any()  # the path grazes some
+    assert got.min() == obstacle_clearance(P, sc)
+    a = margins.margin_checks(P, 0.1, sc, float(got.min()), got)["obstacles"]
+    assert a == margins.margin_checks(P, 0.1, sc)["obstacles"]
+    assert a.intrusion_time == pytest.approx(0.1 * np.count_nonzero(ref < sc.safety_margin))

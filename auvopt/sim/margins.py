@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from auvopt.planning.broadphase import _signed_dist
+from auvopt.planning.broadphase import BROADPHASE_FROM, _signed_dist, build_grid
 
 __all__ = [
     "HAZARDS",
@@ -81,12 +81,16 @@ def obstacle_distances(points: np.ndarray, scenario) -> np.ndarray:
 
     Negative inside one; ``inf`` without obstacles.  A compiled loop over points and obstacles
     (the formulas of :func:`auvopt.sim.simulate.obstacle_clearance`): memory O(N), no
-    samples x obstacles array, so a 100,000-obstacle scene stays within the memory bound.
+    samples x obstacles array, so a 100,000-obstacle scene stays within the memory bound.  From
+    ``BROADPHASE_FROM`` obstacles on, the same formulas on a grid's candidates
+    (:meth:`~auvopt.planning.broadphase.ObstacleGrid.signed_distances`), the same values.
     """
     P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     out = np.full(len(P), np.inf)
     centres, radii = scenario.sphere_arrays(inflated=False)
     lo, hi = scenario.box_arrays(inflated=False)
+    if len(P) and scenario.n_obstacles >= BROADPHASE_FROM:
+        return build_grid(centres, radii, lo, hi).signed_distances(P)
     if len(P) and (len(radii) or len(lo)):
         _point_distances(
             P,
@@ -145,20 +149,26 @@ def margins_kept(points, scenario, obstacle_clearance: float, fraction: float) -
     )
 
 
-def margin_checks(points, dt: float, scenario, obstacle_clearance=None) -> dict[str, MarginCheck]:
+def margin_checks(
+    points, dt: float, scenario, obstacle_clearance=None, distances=None
+) -> dict[str, MarginCheck]:
     """The :class:`MarginCheck` of every hazard of ``scenario`` for samples ``points`` ``(N, 3)``
     taken every ``dt`` seconds, keyed by :data:`HAZARDS`.
 
     ``obstacle_clearance`` (m), if given, is the smallest obstacle clearance already computed by
     :func:`auvopt.sim.simulate.obstacle_clearance`; it is the one reported (the per-sample
-    distances here give the time inside the margin and the tightest pass).
+    distances here give the time inside the margin and the tightest pass).  ``distances``, if
+    given, are those per-sample distances, :func:`obstacle_distances` of ``points``, already
+    computed.
     """
     P = np.asarray(points, dtype=float)
+    if distances is None:
+        distances = obstacle_distances(P, scenario)
     return {
         "obstacles": _check(
             "obstacles",
             scenario.safety_margin,
-            obstacle_distances(P, scenario),
+            distances,
             P,
             dt,
             obstacle_clearance,

@@ -11,7 +11,7 @@ import numpy as np
 from auvopt.guidance.lookahead import segment_angles
 from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
 from auvopt.sim.integrator import N_Z, closed_loop
-from auvopt.sim.margins import margin_checks
+from auvopt.sim.margins import margin_checks, obstacle_distances
 from auvopt.sim.report import TrackingReport
 from auvopt.sim.settings import SettingsError, TrackingSettings
 from auvopt.vehicle.model import N_STATES
@@ -280,11 +280,17 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
     tau_max = np.array(settings.tau_max)
     effort = float(np.trapezoid(np.sum((taus / tau_max) ** 2, axis=1), t)) if n > 1 else 0.0
     if scenario is not None:
-        clearance = obstacle_clearance(X[:, 0:3], scenario)
+        distances = None
+        if scenario.n_obstacles >= BROADPHASE_FROM and n:
+            # one grid for both: the clearance is the least per-sample distance (the same value)
+            distances = obstacle_distances(X[:, 0:3], scenario)
+            clearance = float(distances.min())
+        else:
+            clearance = obstacle_clearance(X[:, 0:3], scenario)
         lo, hi = np.array(scenario.lower), np.array(scenario.upper)
         inside = bool(np.all((X[:, 0:3] >= lo) & (X[:, 0:3] <= hi)))
         name = scenario.name
-        checks = margin_checks(X[:, 0:3], settings.dt, scenario, clearance)
+        checks = margin_checks(X[:, 0:3], settings.dt, scenario, clearance, distances)
     else:
         clearance, inside, name, checks = math.inf, True, None, {}
     lost = [c for c in checks.values() if not c.kept(settings.margin_keep)]

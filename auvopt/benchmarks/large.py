@@ -27,7 +27,10 @@ from auvopt.benchmarks.evaluate import throughput
 from auvopt.benchmarks.scenes import random_sphere_scene
 from auvopt.planning.problem import AUVPathProblem
 
-__all__ = ["DENSE_MAX", "run"]
+__all__ = ["DENSE_MAX", "PATH_SEED", "run"]
+
+PATH_SEED = 1
+"""Seed of the evaluated paths (the scenes use seed 0)."""
 
 DENSE_MAX = 1000
 """The dense (samples x obstacles) flown-path clearance is only measured up to this count: at
@@ -67,11 +70,13 @@ def run(quick: bool = False) -> dict:
     for n in counts:
         sc = random_sphere_scene(n)
         grid, brute = AUVPathProblem(sc, broadphase="grid"), AUVPathProblem(sc, broadphase="none")
-        X = np.random.default_rng(0).uniform(grid.xl, grid.xu, (40, grid.n_var))
+        # the paths' random stream must not be the scene's (seed 0): with the same stream the
+        # waypoints of the first paths would be the first spheres' centres
+        X = np.random.default_rng(PATH_SEED).uniform(grid.xl, grid.xu, (40, grid.n_var))
         a, b = grid.terms(X), brute.terms(X)
         diff = max(float(np.max(np.abs(a[k].astype(float) - b[k].astype(float)))) for k in a)
-        eval_grid = 1e6 / throughput(grid, 40, t_eval)
-        eval_brute = 1e6 / throughput(brute, 40, t_eval)
+        eval_grid = 1e6 / throughput(grid, 40, t_eval, seed=PATH_SEED)
+        eval_brute = 1e6 / throughput(brute, 40, t_eval, seed=PATH_SEED)
         t_plan, result = _timed(lambda sc=sc: plan(sc, "hybrid", budget=Budget(n_evals=n_evals)))
         t_track, report = _timed(lambda sc=sc, W=result.waypoints: simulate(W, sc))
         P = report.states[:, :3]
@@ -130,6 +135,12 @@ def report_lines(res: dict) -> list[str]:
         + "; paths/s at batch 40 (grid): "
         + ", ".join(f"{r['obstacles']:,}: {1e6 / r['eval_grid_us']:,.0f}" for r in res["rows"])
     )
+    at_10k = [1e6 / r["eval_grid_us"] for r in res["rows"] if r["obstacles"] == 10000]
+    if at_10k:
+        met = "met" if at_10k[0] >= 100_000 else "missed"
+        lines.append(f"  target 10,000 obstacles >= 100,000 paths/s: {at_10k[0]:,.0f} ({met})")
+    met = "met" if e["eval_grid_us"] <= 0.3 else "missed"
+    lines.append(f"  target eval exponent <= 0.3: {e['eval_grid_us']:.2f} ({met})")
     return lines
 
 

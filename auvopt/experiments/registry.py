@@ -7,10 +7,10 @@ ignored setting.
 
 from __future__ import annotations
 
+import importlib
 import inspect
 from collections.abc import Callable
 
-from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.algorithms.soo.nonconvex.de import DE
 from pymoo.algorithms.soo.nonconvex.ga import GA
 from pymoo.algorithms.soo.nonconvex.pso import PSO as PymooPSO
@@ -31,6 +31,26 @@ __all__ = [
     "UnknownAlgorithmError",
     "make_algorithm",
 ]
+
+
+class _Deferred:
+    """A pymoo Algorithm class imported on first use: pymoo's CMA-ES imports the ``cma`` package
+    and with it ``scipy.stats``, about 2.5 s, which every ``auvopt`` command paid at start-up."""
+
+    def __init__(self, module: str, name: str):
+        self.module, self.name = module, name
+
+    def load(self) -> type[Algorithm]:
+        return getattr(importlib.import_module(self.module), self.name)
+
+    def __call__(self, *args, **kwargs) -> Algorithm:
+        return self.load()(*args, **kwargs)
+
+    def __repr__(self) -> str:
+        return f"{self.module}.{self.name}"
+
+
+CMAES = _Deferred("pymoo.algorithms.soo.nonconvex.cmaes", "CMAES")
 
 ALGORITHMS: dict[str, Callable[..., Algorithm]] = {
     "hybrid": Hybrid,
@@ -109,6 +129,8 @@ class UnknownAlgorithmError(ValueError):
 def algorithm_keywords(name: str) -> set[str]:
     """The keywords ``make_algorithm(name, ...)`` accepts."""
     cls = _SIGNATURE.get(name) or _lookup(name)
+    if isinstance(cls, _Deferred):
+        cls = cls.load()
     sig = inspect.signature(cls.__init__)
     return {
         p.name

@@ -6,12 +6,13 @@ evaluation of a population, the planned-path clearance and the flown-path cleara
 20,000 x 100,000 x 24 B = 48 GB; the bound below is what the structures need:
 
 - the scene: 100,000 ``Sphere`` objects and their TOML text, about 60 MB;
-- the grid: at most ``MAX_CELLS_PER_OBSTACLE`` = 16 cells per obstacle (8 B each, 13 MB) and its
-  items (4 B index + 48 B obstacle copy each; here about 8 per obstacle, 42 MB; a second grid
-  over the non-inflated obstacles for the flown path is as large);
+- the grid: at most ``MAX_CELLS_PER_OBSTACLE`` = 16 cells per obstacle (8 B each, 13 MB), its
+  AABB items (4 B index each; here about 8 per obstacle, 3 MB) and the inside length's centre tier
+  (36 B per obstacle, 4 MB; measured 11 MB in all; a second grid over the non-inflated obstacles
+  for the flown path is as large);
 - query workspaces of O(obstacles) and the inputs, a few MB.
 
-So about 250 MB above the interpreter with numpy, numba and pymoo loaded; the test allows 600 MB.
+So about 200 MB above the interpreter with numpy, numba and pymoo loaded; the test allows 600 MB.
 """
 
 import json

@@ -559,6 +559,26 @@ def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
 
 
 @numba.njit(cache=True, inline="always")
+def _run(pa, pb, pad, o, inv_c, n):
+    """First and last cell (clamped to 0 … n - 1) of the interval between ``pa`` and ``pb``
+    widened by ``pad``, along an axis with cells from ``o`` of edge ``1 / inv_c``."""
+    i0 = int(math.floor((min(pa, pb) - pad - o) * inv_c))
+    i1 = int(math.floor((max(pa, pb) + pad - o) * inv_c))
+    return min(max(i0, 0), n - 1), min(max(i1, 0), n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(p, q, inv_q, lo, width, t0, t1):
+    """[t0, t1] clipped to the parameters where ``p + t q`` is in ``[lo, lo + width]``
+    (unchanged for ``q = 0``: the cell range was found from ``p`` itself)."""
+    if q == 0.0:
+        return t0, t1
+    ta = (lo - p) * inv_q
+    tb = (lo + width - p) * inv_q
+    return max(t0, min(ta, tb)), min(t1, max(ta, tb))
+
+
+@numba.njit(cache=True, inline="always")
 def _insert_chord(o, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val, n):
     """Insert obstacle ``o``'s inside length (read from the obstacle arrays) into the buffer."""
     ns = sr.shape[0]
@@ -614,31 +634,19 @@ def _segment_inside(
     inv_x = 1.0 / dx if dx != 0.0 else 0.0
     inv_y = 1.0 / dy if dy != 0.0 else 0.0
     ic0, ic1, ic2 = 1.0 / c_cell[0], 1.0 / c_cell[1], 1.0 / c_cell[2]
-    xa, xb = ax + t0 * dx, ax + t1 * dx
-    i0 = min(max(int(math.floor((min(xa, xb) - pad - org[0]) * ic0)), 0), nx - 1)
-    i1 = min(max(int(math.floor((max(xa, xb) + pad - org[0]) * ic0)), 0), nx - 1)
+    i0, i1 = _run(ax + t0 * dx, ax + t1 * dx, pad, org[0], ic0, nx)
     for ix in range(i0, i1 + 1):
-        u0, u1 = t0, t1
-        if dx != 0.0:
-            ta = (org[0] + ix * c_cell[0] - pad - ax) * inv_x
-            tb = (org[0] + (ix + 1) * c_cell[0] + pad - ax) * inv_x
-            u0, u1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-            if u0 > u1:
-                continue
-        ya, yb = ay + u0 * dy, ay + u1 * dy
-        j0 = min(max(int(math.floor((min(ya, yb) - pad - org[1]) * ic1)), 0), ny - 1)
-        j1 = min(max(int(math.floor((max(ya, yb) + pad - org[1]) * ic1)), 0), ny - 1)
+        u0, u1 = _clip(ax, dx, inv_x, org[0] + ix * c_cell[0] - pad, c_cell[0] + 2 * pad, t0, t1)
+        if u0 > u1:
+            continue
+        j0, j1 = _run(ay + u0 * dy, ay + u1 * dy, pad, org[1], ic1, ny)
         for iy in range(j0, j1 + 1):
-            v0, v1 = u0, u1
-            if dy != 0.0:
-                ta = (org[1] + iy * c_cell[1] - pad - ay) * inv_y
-                tb = (org[1] + (iy + 1) * c_cell[1] + pad - ay) * inv_y
-                v0, v1 = max(u0, min(ta, tb)), min(u1, max(ta, tb))
-                if v0 > v1:
-                    continue
-            za, zb = az + v0 * dz, az + v1 * dz
-            k0 = min(max(int(math.floor((min(za, zb) - pad - org[2]) * ic2)), 0), nz - 1)
-            k1 = min(max(int(math.floor((max(za, zb) + pad - org[2]) * ic2)), 0), nz - 1)
+            v0, v1 = _clip(
+                ay, dy, inv_y, org[1] + iy * c_cell[1] - pad, c_cell[1] + 2 * pad, u0, u1
+            )
+            if v0 > v1:
+                continue
+            k0, k1 = _run(az + v0 * dz, az + v1 * dz, pad, org[2], ic2, nz)
             c0 = (ix * ny + iy) * nz + k0
             c1 = c0 + (k1 - k0) + 1
             if a > 0.0:

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from auvopt.planning.narrowphase import box_chord, sphere_chord
+
 __all__ = [
     "BROADPHASE_FROM",
     "MAX_SPAN",
@@ -49,63 +51,25 @@ CELL_FACTOR = 0.7
 """Default cell edge = this x ``max(cbrt(V / K), median AABB edge)``: measured best of
 0.25–1 at 1,000, 10,000 and 100,000 random spheres (``docs/guide/large-scenes.md``)."""
 
+CENTRE_XY = 5.0
+"""Default x-y cell edge of the centre tier = this x ``cbrt(V / K)``, at least 4x the 99th
+percentile of the half-extents: measured best of 3–10 at 1,000, 10,000 and 100,000 random
+spheres (``docs/guide/large-scenes.md``)."""
+
+CENTRE_Z = 32.0
+"""The centre tier's z cell edge is its x-y edge / this (a run of z cells costs one range)."""
+
+REACH_CAP = 2.0
+"""The centre tier takes the obstacles with a half-extent at most this x the 99th percentile of
+all half-extents (and at most half its x-y cell): a few huge obstacles must not widen every
+walk."""
+
+_BLOCK = 64
+"""A run of centre-tier spheres is tested in blocks of this many: first the discriminant of
+every row (a branch-free loop), then the exact chord for the few with a positive one."""
+
 _PAD = 1e-7
 """Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
-
-
-# --- narrow phase: the exact formulas of kernel._path, one obstacle at a time ------------------
-@numba.njit(cache=True, inline="always")
-def _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, k):
-    return _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, sc[k, 0], sc[k, 1], sc[k, 2], sr[k])
-
-
-@numba.njit(cache=True, inline="always")
-def _sphere_len_v(ax, ay, az, dx, dy, dz, a, seg, cx, cy, cz, r):
-    mx, my, mz = ax - cx, ay - cy, az - cz
-    b = dx * mx + dy * my + dz * mz
-    c = mx * mx + my * my + mz * mz - r * r
-    disc = b * b - a * c
-    if disc > 0.0:
-        root = math.sqrt(disc)
-        t1 = min(max((-b - root) / a, 0.0), 1.0)
-        t2 = min(max((-b + root) / a, 0.0), 1.0)
-        return (t2 - t1) * seg
-    return 0.0
-
-
-@numba.njit(cache=True, inline="always")
-def _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, k):
-    return _box_len_v(ax, ay, az, dx, dy, dz, seg, blo[k], bhi[k])
-
-
-@numba.njit(cache=True, inline="always")
-def _box_len_v(ax, ay, az, dx, dy, dz, seg, blo, bhi):
-    t0 = 0.0
-    t1 = 1.0
-    for d in range(3):
-        if d == 0:
-            p, q = ax, dx
-        elif d == 1:
-            p, q = ay, dy
-        else:
-            p, q = az, dz
-        lo, hi = blo[d], bhi[d]
-        if q == 0.0:
-            if p <= lo or p >= hi:
-                t1 = -1.0
-                break
-        else:
-            ta = (lo - p) / q
-            tb = (hi - p) / q
-            if ta > tb:
-                ta, tb = tb, ta
-            t0 = max(t0, ta)
-            t1 = min(t1, tb)
-        if t1 <= t0:
-            break
-    if t1 > t0:
-        return (t1 - t0) * seg
-    return 0.0
 
 
 # --- the grid ----------------------------------------------------------------------------------
@@ -176,11 +140,35 @@ class ObstacleGrid:
     """int32 obstacle indices."""
     big: np.ndarray
     """int32 obstacles checked by every query (AABB over ``MAX_SPAN`` cells)."""
-    occupied: np.ndarray
-    """uint8 bit set, bit c: cell c has items (a cache-resident test before ``cell_start``)."""
-    item: np.ndarray
-    """(n_items, 6) copy of each item's obstacle in cell order (sphere: centre, radius, 0, 0;
-    box: lower, upper): a cell's obstacles are read from contiguous memory."""
+    reach: float
+    """Pad (m) of the centre tier's walk: the largest half-extent of its obstacles, widened."""
+    centre_cell: np.ndarray
+    """(3,) the centre tier's cell edges (m), its own grid from ``origin``: wide in x and y,
+    thin in z (a run of z cells is one contiguous block of rows, so thin z cells cost nothing
+    to walk and keep a segment's candidates to its depth band)."""
+    centre_dims: np.ndarray
+    """(3,) int64 the centre tier's cells per axis."""
+    sphere_start: np.ndarray
+    """(n_cells + 1,) int32, centre tier: the spheres whose *centre* lies in cell c are rows
+    ``sphere_start[c]:sphere_start[c + 1]`` of ``sphere_item`` and ``sphere_id``."""
+    sphere_item: np.ndarray
+    """(4, n_centre_spheres) each centre-tier sphere once, in cell order: rows x, y, z of the
+    centre and the radius (m); structure of arrays, so a run's first pass vectorises."""
+    sphere_id: np.ndarray
+    """int32 sphere index of each row of ``sphere_item``."""
+    box_start: np.ndarray
+    """(n_cells + 1,) int32, as ``sphere_start`` for the centre-tier boxes."""
+    box_item: np.ndarray
+    """(n_centre_boxes, 6) each centre-tier box once, in cell order (lower, upper corner; m)."""
+    box_id: np.ndarray
+    """int32 box index of each row of ``box_item``."""
+    wide_occupied: np.ndarray
+    """uint8 bit set, bit c: cell c holds wide-tier obstacles."""
+    wide_start: np.ndarray
+    """(n_cells + 1,) int32, wide tier (binned by AABB): obstacles of cell c are
+    ``wide_id[wide_start[c]:wide_start[c + 1]]``."""
+    wide_id: np.ndarray
+    """int32 obstacle indices of the wide tier."""
 
     @property
     def n_obstacles(self) -> int:
@@ -189,8 +177,24 @@ class ObstacleGrid:
     @property
     def nbytes(self) -> int:
         """Memory held by the grid's own arrays (bytes)."""
-        return sum(
-            a.nbytes for a in (self.cell_start, self.cell_items, self.big, self.occupied, self.item)
+        arrays = (self.cell_start, self.cell_items, self.big, *self._cells()[3:])
+        return sum(a.nbytes for a in arrays)
+
+    def _cells(self):
+        """The arrays of the inside-length traversal (after :meth:`_arrays`)."""
+        return (
+            self.reach,
+            self.centre_cell,
+            self.centre_dims,
+            self.sphere_start,
+            self.sphere_item,
+            self.sphere_id,
+            self.box_start,
+            self.box_item,
+            self.box_id,
+            self.wide_occupied,
+            self.wide_start,
+            self.wide_id,
         )
 
     def _arrays(self):
@@ -226,9 +230,9 @@ class ObstacleGrid:
         out = np.empty(W.shape[0])
         if W.shape[0] >= PARALLEL_FROM:
             n_chunks = 4 * numba.get_num_threads()
-            _inside_parallel(W, *self._arrays(), self.occupied, self.item, n_chunks, out)
+            _inside_parallel(W, *self._arrays(), *self._cells(), n_chunks, out)
         else:
-            _inside_chunk(W, *self._arrays(), self.occupied, self.item, 0, W.shape[0], out)
+            _inside_chunk(W, *self._arrays(), *self._cells(), 0, W.shape[0], out)
         out[bad] = np.nan
         return out
 
@@ -268,6 +272,21 @@ class ObstacleGrid:
             return math.nan
         return float(_min_signed(P, *self._arrays()))
 
+    def signed_distances(self, points) -> np.ndarray:
+        """Signed distance (m) of each point ``(N, 3)`` to its nearest obstacle (negative inside;
+        ``inf`` without obstacles, NaN for a non-finite point): the formulas of
+        :meth:`min_signed_distance`, point by point.  Each search starts at the previous point's
+        distance plus the step between them, so a densely sampled trajectory costs a few cells
+        per sample."""
+        P = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.full(len(P), math.inf)
+        if self.n_obstacles and len(P):
+            ok = np.isfinite(P).all(axis=1)
+            _signed_each(np.ascontiguousarray(P[ok]), *self._arrays(), out_ok := out[ok])
+            out[ok] = out_ok
+            out[~ok] = math.nan
+        return out
+
 
 def _finite_rows(W):
     """``W`` as C-contiguous float64 with its non-finite paths zeroed (their result is set to
@@ -290,7 +309,9 @@ def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
     return lo, hi
 
 
-def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None) -> ObstacleGrid:
+def build_grid(
+    sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = None, centre_size=None
+) -> ObstacleGrid:
     """Bin the obstacles into a uniform grid.
 
     ``cell_size`` (m) defaults to ``CELL_FACTOR * max(cbrt(V / K), median AABB edge)``, V the
@@ -320,13 +341,69 @@ def build_grid(sphere_c, sphere_r, box_lo, box_hi, cell_size: float | None = Non
     dims = np.maximum(np.ceil(ext / h), 1).astype(np.int64)
     cell = np.maximum(ext / dims, 1e-9)
     start, items, big = _bin(lo, hi, org, cell, dims, MAX_SPAN, _PAD * float(cell.max()))
-    nonempty = np.diff(start) > 0
-    occupied = np.packbits(nonempty, bitorder="little")
-    table = np.zeros((len(lo), 6))
-    table[: len(sr), 0:3], table[: len(sr), 3] = sc, sr
-    table[len(sr) :, 0:3], table[len(sr) :, 3:6] = blo, bhi
-    item = np.ascontiguousarray(table[items])
-    return ObstacleGrid(sc, sr, blo, bhi, org, cell, dims, start, items, big, occupied, item)
+    if centre_size is None:
+        spacing = float(np.cbrt(np.prod(ext) / max(K, 1)))
+        big_half = float(np.quantile(_half(sc, sr, blo, bhi), 0.99)) if K else 0.0
+        h_xy = max(CENTRE_XY * spacing, 4.0 * big_half)
+        centre_size = (h_xy, h_xy / CENTRE_Z)
+    if start[-1] >= 2**31:
+        raise ValueError(f"{start[-1]} grid items: too many for int32 (cell_size = {h!r} m)")
+    return ObstacleGrid(
+        sc, sr, blo, bhi, org, cell, dims, start, items, big,
+        *_tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size),
+    )  # fmt: skip
+
+
+def _half(sc, sr, blo, bhi):
+    """Largest half-extent (m) of each obstacle (sphere: radius)."""
+    return np.concatenate([sr, 0.5 * (bhi - blo).max(axis=1)])
+
+
+def _tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size):
+    """The inside-length structures: the centre tier (obstacles of half-extent at most half the
+    centre grid's x-y cell, each binned once, by its centre, in a grid of its own) and the wide
+    tier (the others, binned by AABB, out of ``start``/``items``)."""
+    n_s, n_cells = len(sr), len(start) - 1
+    K = len(sr) + len(blo)
+    half = _half(sc, sr, blo, bhi)
+    centre = np.concatenate([sc, 0.5 * (blo + bhi)]).reshape(-1, 3)
+    h_xy, h_z = centre_size
+    cap = max(MAX_CELLS_PER_OBSTACLE * K, 1)
+    while True:
+        c_dims = np.maximum(np.ceil(ext / np.array([h_xy, h_xy, h_z])), 1).astype(np.int64)
+        if np.prod(c_dims) <= cap:
+            break
+        h_z = min(h_z * 1.25, h_xy)
+        if h_z == h_xy:
+            h_xy *= 1.25
+    c_cell = np.maximum(ext / c_dims, 1e-9)
+    cap_half = REACH_CAP * float(np.quantile(half, 0.99)) if K else 0.0
+    small = half <= min(0.5 * float(min(c_cell[0], c_cell[1])), cap_half)
+    small[big] = False
+    reach = (float(half[small].max()) if small.any() else 0.0) + _PAD * float(c_cell.max())
+    idx = np.clip(np.floor((centre - org) / c_cell).astype(np.int64), 0, c_dims - 1)
+    flat = (idx[:, 0] * c_dims[1] + idx[:, 1]) * c_dims[2] + idx[:, 2]
+    n_centre = int(np.prod(c_dims))
+
+    def centre_rows(ids, table, offset):
+        key = flat[ids + offset]
+        order = np.argsort(key, kind="stable")
+        counts = np.bincount(key, minlength=n_centre)
+        first = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        rows = ids[order]
+        return first, np.ascontiguousarray(table[rows]), rows.astype(np.int32)
+
+    s_tier = centre_rows(np.flatnonzero(small[:n_s]), np.column_stack([sc, sr]).reshape(-1, 4), 0)
+    s_tier = (s_tier[0], np.ascontiguousarray(s_tier[1].T), s_tier[2])  # rows of x, y, z, r
+    b_tier = centre_rows(
+        np.flatnonzero(small[n_s:]), np.column_stack([blo, bhi]).reshape(-1, 6), n_s
+    )
+    wide = ~small[items]
+    counts = np.bincount(np.repeat(np.arange(n_cells), np.diff(start))[wide], minlength=n_cells)
+    w_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    w_occ = np.packbits(counts > 0, bitorder="little")
+    w_id = items[wide].astype(np.int32)
+    return (reach, c_cell, c_dims, *s_tier, *b_tier, w_occ, w_start, w_id)
 
 
 # --- the walk ----------------------------------------------------------------------------------
@@ -372,57 +449,23 @@ def _insert_sorted(buf, val, n, o, v):
 
 
 @numba.njit(cache=True, inline="always")
-def _visit(o, mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid, buf, val, n):
-    """One item met by the walk.  mode 0: if the segment's inside length in obstacle o is not 0,
-    insert (o, length) into the sorted ``buf``/``val`` (once per o); mode 1: append o to ``buf``
-    once (``stamp``).  Returns the new count."""
-    if mode == 1:
-        if stamp[o] != sid:
-            stamp[o] = sid
-            buf[n] = o
-            n += 1
-        return n
-    ns = sr.shape[0]
-    if o < ns:
-        if a > 0.0:
-            v = _sphere_len(ax, ay, az, dx, dy, dz, a, seg, sc, sr, o)
-        else:
-            v = 0.0
-    else:
-        v = _box_len(ax, ay, az, dx, dy, dz, seg, blo, bhi, o - ns)
-    return _insert_sorted(buf, val, n, o, v)
-
-
-@numba.njit(cache=True, inline="always")
-def _visit_item(o, ns, ax, ay, az, dx, dy, dz, a, seg, item, m, buf, val, n):
-    """Mode-0 :func:`_visit` reading the obstacle from its copy ``item[m]`` in cell order:
-    spheres ``(cx, cy, cz, r, -, -)``, boxes ``(lo, hi)``."""
-    if o < ns:
-        if a > 0.0:
-            v = _sphere_len_v(
-                ax, ay, az, dx, dy, dz, a, seg, item[m, 0], item[m, 1], item[m, 2], item[m, 3]
-            )
-        else:
-            v = 0.0
-    else:
-        v = _box_len_v(ax, ay, az, dx, dy, dz, seg, item[m, 0:3], item[m, 3:6])
-    return _insert_sorted(buf, val, n, o, v)
+def _stamp(o, stamp, sid, buf, n):
+    """Append obstacle ``o`` to ``buf[:n]`` unless this query (``sid``) met it already."""
+    if stamp[o] != sid:
+        stamp[o] = sid
+        buf[n] = o
+        n += 1
+    return n
 
 
 @numba.njit(cache=True)
-def _walk(
-    mode, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi,
-    org, cell, dims, cstart, citems, big, stamp, sid, buf, val,
-):  # fmt: skip
-    """Walk the cells within ``pad`` of the segment, :func:`_visit` each item; returns the count
-    of ``buf`` (mode 0: distinct obstacles with a non-zero inside length, sorted; mode 1: every
-    obstacle met, once)."""
-    a = dx * dx + dy * dy + dz * dz
-    seg = math.sqrt(a)
+def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+             stamp, sid, buf):  # fmt: skip
+    """Obstacles binned in cells within ``pad`` of the segment, each once -> ``buf[:n]``; the
+    cells are walked by nested slab intervals (x, then y, then z, each widened by ``pad``)."""
     n = 0
     for j in range(big.shape[0]):
-        n = _visit(big[j], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, sid,
-                   buf, val, n)  # fmt: skip
+        n = _stamp(big[j], stamp, sid, buf, n)
     nx, ny, nz = dims[0], dims[1], dims[2]
     gx1 = org[0] + nx * cell[0]
     gy1 = org[1] + ny * cell[1]
@@ -453,17 +496,8 @@ def _walk(
             for iz in range(k0, k1 + 1):
                 c = (ix * ny + iy) * nz + iz
                 for m in range(cstart[c], cstart[c + 1]):
-                    n = _visit(citems[m], mode, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi,
-                               stamp, sid, buf, val, n)  # fmt: skip
+                    n = _stamp(citems[m], stamp, sid, buf, n)
     return n
-
-
-@numba.njit(cache=True)
-def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
-             stamp, sid, buf):  # fmt: skip
-    """Obstacles binned in cells within ``pad`` of the segment (each once) -> ``buf[:n]``."""
-    return _walk(1, ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cstart,
-                 citems, big, stamp, sid, buf, sr)  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
@@ -476,35 +510,30 @@ def _dda_axis(p, q, o, c, i):
     return 0, math.inf, math.inf
 
 
-@numba.njit(cache=True)
-def _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item,
-         stamp, buf, val):  # fmt: skip
-    """Mode-0 walk by cell traversal (Amanatides & Woo 1987): the cells the segment passes, in
-    order.  Rounding at a cell boundary is covered by the binning pad (``_PAD``)."""
-    a = dx * dx + dy * dy + dz * dz
-    seg = math.sqrt(a)
-    n = 0
-    for j in range(big.shape[0]):
-        n = _visit(big[j], 0, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, stamp, 0,
-                   buf, val, n)  # fmt: skip
+@numba.njit(cache=True, inline="always")
+def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
+    """The occupied cells the segment passes, in order (Amanatides & Woo 1987) -> ``cells[:n]``;
+    returns n.  Rounding at a cell boundary is covered by the binning pad (``_PAD``).  Only the
+    bit set is read here, so the cells' item rows are then fetched in one batch of independent
+    loads (which the processor overlaps) rather than one dependent miss per step."""
     nx, ny, nz = dims[0], dims[1], dims[2]
     t0, t1 = _slab(ax, dx, org[0], org[0] + nx * cell[0], 0.0, 1.0)
     t0, t1 = _slab(ay, dy, org[1], org[1] + ny * cell[1], t0, t1)
     t0, t1 = _slab(az, dz, org[2], org[2] + nz * cell[2], t0, t1)
     if t0 > t1:
-        return n
+        return 0
     ix = min(max(int(math.floor((ax + t0 * dx - org[0]) / cell[0])), 0), nx - 1)
     iy = min(max(int(math.floor((ay + t0 * dy - org[1]) / cell[1])), 0), ny - 1)
     iz = min(max(int(math.floor((az + t0 * dz - org[2]) / cell[2])), 0), nz - 1)
     sx, tx, ddx = _dda_axis(ax, dx, org[0], cell[0], ix)
     sy, ty, ddy = _dda_axis(ay, dy, org[1], cell[1], iy)
     sz, tz, ddz = _dda_axis(az, dz, org[2], cell[2], iz)
+    n = 0
     while True:
         c = (ix * ny + iy) * nz + iz
         if occ[c >> 3] & (1 << (c & 7)):
-            for m in range(cstart[c], cstart[c + 1]):
-                n = _visit_item(citems[m], sr.shape[0], ax, ay, az, dx, dy, dz, a, seg, item, m,
-                       buf, val, n)  # fmt: skip
+            cells[n] = c
+            n += 1
         if tx <= ty and tx <= tz:
             if tx > t1:
                 break
@@ -529,14 +558,136 @@ def _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, cite
     return n
 
 
+@numba.njit(cache=True, inline="always")
+def _run(pa, pb, pad, o, inv_c, n):
+    """First and last cell (clamped to 0 … n - 1) of the interval between ``pa`` and ``pb``
+    widened by ``pad``, along an axis with cells from ``o`` of edge ``1 / inv_c``."""
+    i0 = int(math.floor((min(pa, pb) - pad - o) * inv_c))
+    i1 = int(math.floor((max(pa, pb) + pad - o) * inv_c))
+    return min(max(i0, 0), n - 1), min(max(i1, 0), n - 1)
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(p, q, inv_q, lo, width, t0, t1):
+    """[t0, t1] clipped to the parameters where ``p + t q`` is in ``[lo, lo + width]``
+    (unchanged for ``q = 0``: the cell range was found from ``p`` itself)."""
+    if q == 0.0:
+        return t0, t1
+    ta = (lo - p) * inv_q
+    tb = (lo + width - p) * inv_q
+    return max(t0, min(ta, tb)), min(t1, max(ta, tb))
+
+
+@numba.njit(cache=True, inline="always")
+def _insert_chord(o, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val, n):
+    """Insert obstacle ``o``'s inside length (read from the obstacle arrays) into the buffer."""
+    ns = sr.shape[0]
+    if o < ns:
+        if a > 0.0:
+            v = sphere_chord(ax, ay, az, dx, dy, dz, a, seg, sc[o, 0], sc[o, 1], sc[o, 2], sr[o])
+            if v != 0.0:
+                n = _insert_sorted(buf, val, n, o, v)
+        return n
+    k = o - ns
+    v = box_chord(ax, ay, az, dx, dy, dz, seg, blo[k, 0], blo[k, 1], blo[k, 2],
+                  bhi[k, 0], bhi[k, 1], bhi[k, 2])  # fmt: skip
+    if v != 0.0:
+        n = _insert_sorted(buf, val, n, o, v)
+    return n
+
+
+@numba.njit(cache=True, inline="always")
+def _segment_inside(
+    ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    cells, buf, val, disc,
+):  # fmt: skip
+    """Distinct obstacles the segment enters, sorted by index, with their inside lengths (m)
+    -> ``buf[:n]``, ``val[:n]`` (the brute force's order: spheres, then boxes); returns n.
+
+    The ``big`` list; the wide tier along the cells the segment passes; the centre tier in the
+    cells within ``reach`` of it, one contiguous run of rows per (x, y) column."""
+    a = dx * dx + dy * dy + dz * dz
+    seg = math.sqrt(a)
+    ns = sr.shape[0]
+    n = 0
+    for j in range(big.shape[0]):
+        n = _insert_chord(big[j], ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val, n)
+    if w_id.shape[0] > 0:
+        n_cells = _dda(ax, ay, az, dx, dy, dz, org, cell, dims, w_occ, cells)
+        for j in range(n_cells):
+            c = cells[j]
+            for m in range(w_start[c], w_start[c + 1]):
+                n = _insert_chord(w_id[m], ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi,
+                                  buf, val, n)  # fmt: skip
+    if s_item.shape[1] == 0 and b_item.shape[0] == 0:
+        return n
+    nx, ny, nz = c_dims[0], c_dims[1], c_dims[2]
+    pad = reach
+    t0, t1 = _slab(ax, dx, org[0] - pad, org[0] + nx * c_cell[0] + pad, 0.0, 1.0)
+    t0, t1 = _slab(ay, dy, org[1] - pad, org[1] + ny * c_cell[1] + pad, t0, t1)
+    t0, t1 = _slab(az, dz, org[2] - pad, org[2] + nz * c_cell[2] + pad, t0, t1)
+    if t0 > t1:
+        return n
+    # the nested slab walk of _collect, with reciprocals instead of divisions (their rounding,
+    # ~1e-16 relative, is far inside the pad's widening of 1e-7 cell)
+    inv_x = 1.0 / dx if dx != 0.0 else 0.0
+    inv_y = 1.0 / dy if dy != 0.0 else 0.0
+    ic0, ic1, ic2 = 1.0 / c_cell[0], 1.0 / c_cell[1], 1.0 / c_cell[2]
+    i0, i1 = _run(ax + t0 * dx, ax + t1 * dx, pad, org[0], ic0, nx)
+    for ix in range(i0, i1 + 1):
+        u0, u1 = _clip(ax, dx, inv_x, org[0] + ix * c_cell[0] - pad, c_cell[0] + 2 * pad, t0, t1)
+        if u0 > u1:
+            continue
+        j0, j1 = _run(ay + u0 * dy, ay + u1 * dy, pad, org[1], ic1, ny)
+        for iy in range(j0, j1 + 1):
+            v0, v1 = _clip(
+                ay, dy, inv_y, org[1] + iy * c_cell[1] - pad, c_cell[1] + 2 * pad, u0, u1
+            )
+            if v0 > v1:
+                continue
+            k0, k1 = _run(az + v0 * dz, az + v1 * dz, pad, org[2], ic2, nz)
+            c0 = (ix * ny + iy) * nz + k0
+            c1 = c0 + (k1 - k0) + 1
+            if a > 0.0:
+                for q0 in range(s_start[c0], s_start[c1], _BLOCK):
+                    q1 = min(q0 + _BLOCK, s_start[c1])
+                    for m in range(q0, q1):
+                        mx = ax - s_item[0, m]
+                        my = ay - s_item[1, m]
+                        mz = az - s_item[2, m]
+                        b = dx * mx + dy * my + dz * mz
+                        r = s_item[3, m]
+                        disc[m - q0] = b * b - a * (mx * mx + my * my + mz * mz - r * r)
+                    for m in range(q0, q1):
+                        if disc[m - q0] > 0.0:
+                            v = sphere_chord(
+                                ax, ay, az, dx, dy, dz, a, seg, s_item[0, m], s_item[1, m],
+                                s_item[2, m], s_item[3, m],
+                            )  # fmt: skip
+                            if v != 0.0:
+                                n = _insert_sorted(buf, val, n, s_id[m], v)
+            for m in range(b_start[c0], b_start[c1]):
+                v = box_chord(
+                    ax, ay, az, dx, dy, dz, seg, b_item[m, 0], b_item[m, 1], b_item[m, 2],
+                    b_item[m, 3], b_item[m, 4], b_item[m, 5],
+                )  # fmt: skip
+                if v != 0.0:
+                    n = _insert_sorted(buf, val, n, ns + b_id[m], v)
+    return n
+
+
 @numba.njit(cache=True)
 def _inside_chunk(
-    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, i0, i1, out
-):
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    i0, i1, out,
+):  # fmt: skip
     K = sr.shape[0] + blo.shape[0]
-    stamp = np.empty(0, dtype=np.int64)
     buf = np.empty(K, dtype=np.int32)
     val = np.empty(K)
+    cells = np.empty(dims[0] + dims[1] + dims[2] + 1, dtype=np.int64)
+    disc = np.empty(_BLOCK)
     n_seg = W.shape[1] - 1
     for i in range(i0, i1):
         inside = 0.0
@@ -545,8 +696,9 @@ def _inside_chunk(
             dx = W[i, s + 1, 0] - ax
             dy = W[i, s + 1, 1] - ay
             dz = W[i, s + 1, 2] - az
-            n = _dda(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, cstart, citems,
-                     big, occ, item, stamp, buf, val)  # fmt: skip
+            n = _segment_inside(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
+                                reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item,
+                                b_id, w_occ, w_start, w_id, cells, buf, val, disc)  # fmt: skip
             for m in range(n):
                 inside += val[m]
         out[i] = inside
@@ -554,15 +706,16 @@ def _inside_chunk(
 
 @numba.njit(cache=True, parallel=True)
 def _inside_parallel(
-    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, n_chunks, out
-):
+    W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+    reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
+    n_chunks, out,
+):  # fmt: skip
     N = W.shape[0]
     for c in numba.prange(n_chunks):
-        lo = c * N // n_chunks
-        hi = (c + 1) * N // n_chunks
-        _inside_chunk(
-            W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, occ, item, lo, hi, out
-        )
+        _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
+                      reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id,
+                      w_occ, w_start, w_id, c * N // n_chunks, (c + 1) * N // n_chunks,
+                      out)  # fmt: skip
 
 
 # --- clearance ---------------------------------------------------------------------------------
@@ -694,6 +847,39 @@ def _min_signed(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big):
         if best <= R or R > 2.0 * diag + far:
             return best
         R *= 4.0
+
+
+@numba.njit(cache=True)
+def _signed_each(P, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, out):
+    K = sr.shape[0] + blo.shape[0]
+    stamp = np.full(K, -1, dtype=np.int64)
+    buf = np.empty(K, dtype=np.int32)
+    h = max(cell[0], max(cell[1], cell[2]))
+    diag = _reach(org, cell, dims)
+    sid = 0
+    prev = math.inf
+    for p in range(P.shape[0]):
+        px, py, pz = P[p, 0], P[p, 1], P[p, 2]
+        R = h
+        if p > 0 and prev < math.inf:
+            ex, ey, ez = px - P[p - 1, 0], py - P[p - 1, 1], pz - P[p - 1, 2]
+            R = max(prev + math.sqrt(ex * ex + ey * ey + ez * ez), 1e-3 * h)
+        ex, ey, ez = px - org[0], py - org[1], pz - org[2]
+        far = math.sqrt(ex * ex + ey * ey + ez * ez)
+        while True:
+            n = _collect(
+                px, py, pz, 0.0, 0.0, 0.0, R * (1.0 + _PAD), sc, sr, blo, bhi, org, cell, dims,
+                cstart, citems, big, stamp, sid, buf,
+            )  # fmt: skip
+            sid += 1
+            best = math.inf
+            for m in range(n):
+                best = min(best, _signed_dist(px, py, pz, sc, sr, blo, bhi, buf[m]))
+            if best <= R or R > 2.0 * diag + far:
+                break
+            R *= 4.0
+        out[p] = best
+        prev = best
 
 
 @numba.njit(cache=True)

@@ -138,6 +138,7 @@ def cmd_plan(args) -> int:
             sampling=args.sampling,
             params=_params(args.param, [args.algorithm]).get(args.algorithm),
             n_waypoints=args.waypoints,
+            objective=args.objective,
             on_generation=bar.update,
         )
     out_dir = Path(args.out)
@@ -504,6 +505,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["uniform", "roadmap"],
         help="initial population: uniform (default) or a quarter on OMPL roadmap routes "
         "(planners that take sampling=; the hybrid always uses the roadmap)",
+    )
+    p.add_argument(
+        "--objective",
+        default="length",
+        choices=["length", "time"],
+        help="F1: path length (the paper's, default) or travel time through the scenario's "
+        "current at 1.5 m/s (a leg that cannot be made good against it is infeasible)",
     )
     p.add_argument("--out", default="out", help="folder for the figures (default ./out)")
     p.add_argument("--json", help="plan JSON file (default OUT/plan.json)")

@@ -219,3 +219,48 @@ def test_default_planner_path_passes_independent_check_and_tracking(tmp_path, na
     t = auvopt("track", tmp_path / "plan.json", *(["--guidance", "ilos"] if current else []))
     assert t.returncode == 0, t.stdout + t.stderr
     assert json.loads((tmp_path / "track.json").read_text())["verified"]
+
+
+def _dense_travel_time(toml_text: str, W: np.ndarray, speed: float = 1.5, n: int = 4000) -> float:
+    """Travel time (s) of the polyline through the file's layered current, from the file parsed
+    on its own: the current linear in depth between the layers, the ground speed along each leg
+    ``v·d + √(U² − |v⊥|²)`` (holding U through the water, crabbing against the cross current),
+    integrated with the midpoint rule over ``n`` pieces per leg."""
+    layers = tomllib.loads(toml_text)["current"]["layers"]
+    depth = np.array([lay["depth"] for lay in layers])
+    vel = np.array([lay["velocity"] for lay in layers])
+    total = 0.0
+    for a, b in zip(W[:-1], W[1:], strict=True):
+        L = np.linalg.norm(b - a)
+        d = (b - a) / L
+        p = a + ((np.arange(n) + 0.5) / n)[:, None] * (b - a)
+        v = np.stack([np.interp(p[:, 2], depth, vel[:, k]) for k in range(3)], axis=1)
+        along = v @ d
+        g = along + np.sqrt(speed**2 - (np.sum(v * v, axis=1) - along**2))
+        total += float(np.sum(L / n / g))
+    return total
+
+
+def test_plan_objective_time_is_recorded_and_scored_by_travel_time(tmp_path):
+    """``--objective time``: F1 is the travel time in the scene's current over the still-water
+    time of the straight line; the JSON records the objective (and ``length`` by default)."""
+    r = auvopt("plan", "space1_current", "--objective", "time", "--evals", "3000",
+               "--out", tmp_path, "--no-figures")  # fmt: skip
+    data = json.loads((tmp_path / "plan.json").read_text())
+    assert r.returncode == 0, r.stderr
+    assert data["objective"] == "time" and data["feasible"]
+    W = np.array(data["waypoints"])
+    T = _dense_travel_time(data["scenario_toml"], W)
+    assert data["report"]["time"] == pytest.approx(T, rel=1e-4)
+    L_SE = np.linalg.norm(W[-1] - W[0])
+    assert data["report"]["F1"] == pytest.approx(T * 1.5 / L_SE, rel=1e-4)
+    assert data["report"]["F1"] != pytest.approx(data["length"] / L_SE, rel=1e-3)
+    assert f"travel time {T:.1f} s" in r.stdout
+    r = auvopt("plan", "space1_current", "--evals", "400", "--out", tmp_path, "--no-figures",
+               "--json", tmp_path / "length.json")  # fmt: skip
+    data = json.loads((tmp_path / "length.json").read_text())
+    assert data["objective"] == "length"
+    assert data["report"]["F1"] == pytest.approx(data["length"] / L_SE, rel=1e-12)
+    r = auvopt("plan", "space1", "--objective", "speed", "--out", tmp_path)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "--objective" in r.stderr and "speed" in r.stderr

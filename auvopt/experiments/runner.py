@@ -94,6 +94,9 @@ class PlanResult:
     """Planning time (s), start-up excluded."""
     history_time_s: np.ndarray = field(default=None, repr=False)
     """Wall time (s) since the start of the run after each generation."""
+    objective: str = "length"
+    """What ``F1`` measured: ``"length"`` (§4) or ``"time"`` (the travel time in the scenario's
+    current, :mod:`auvopt.planning.travel_time`)."""
 
     @property
     def fitness(self) -> float:
@@ -113,6 +116,7 @@ class PlanResult:
             "scenario": self.scenario.name,
             "scenario_toml": self.scenario.to_toml(),
             "algorithm": self.algorithm,
+            "objective": self.objective,
             "seed": self.seed,
             "params": json_safe(self.params),
             "waypoints": self.waypoints.tolist(),
@@ -166,6 +170,7 @@ def plan(
     encoding: str = "absolute",
     sampling: str = "uniform",
     n_waypoints: int | None = None,
+    objective: str = "length",
     on_generation: Callable[[int], None] | None = None,
 ) -> PlanResult:
     """Plan a path for ``scenario`` with the planner called ``algorithm`` (§11).
@@ -175,8 +180,10 @@ def plan(
     shortest roadmap route; :mod:`auvopt.planning.encoding`); ``params`` are the algorithm's
     keywords; ``sampling="roadmap"`` starts a quarter of the population on OMPL roadmap routes
     (:class:`~auvopt.planning.sampling.RoadmapSampling`, for every planner that takes
-    ``sampling=``); ``n_waypoints`` overrides the scenario's waypoint count;
-    ``on_generation(new_evals)`` is called after every generation (progress bars).
+    ``sampling=``); ``n_waypoints`` overrides the scenario's waypoint count; ``objective``:
+    ``"length"`` (§4's ``F1``) or ``"time"`` (the travel time through the scenario's current,
+    ``AUVPathProblem(objective="time")``); ``on_generation(new_evals)`` is called after every
+    generation (progress bars).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -195,9 +202,11 @@ def plan(
         built["sampling"] = RoadmapSampling()
     algo = make_algorithm(algorithm, pop_size=pop_size, **built)
     if encoding == "corridor-roadmap":
-        problem = AUVPathProblem(scenario, encoding="corridor", reference="roadmap")
+        problem = AUVPathProblem(
+            scenario, encoding="corridor", reference="roadmap", objective=objective
+        )
     else:
-        problem = AUVPathProblem(scenario, encoding=encoding)
+        problem = AUVPathProblem(scenario, encoding=encoding, objective=objective)
     kernel.warm_up()
     hazards.warm_up()
     history = _History(on_generation)
@@ -227,6 +236,7 @@ def plan(
         history_evals=np.array(history.evals),
         time_s=elapsed,
         history_time_s=np.array(history.times),
+        objective=objective,
     )
 
 

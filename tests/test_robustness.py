@@ -43,7 +43,8 @@ def sync_result():
 
 
 def test_rows_are_reproducible_from_the_seed(sync_result):
-    again = robustness(W, SC, replace(OPTS, batch_size=6), scheduler="sync")
+    # another batching, and one C++ thread per map instead of two
+    again = robustness(W, SC, replace(OPTS, batch_size=6), scheduler="sync", n_workers=1)
     assert again.rows == sync_result.rows
     other = draw_samples(replace(OPTS, seed=8))
     assert not np.allclose(other.factors, draw_samples(OPTS).factors)
@@ -204,6 +205,9 @@ def test_cli_bad_options_exit_2_with_one_line(plan, tmp_path, capsys):
         (["--current", str(tmp_path / "missing.nc")], "no such file"),
         (["--current", str(nc), "--current-vars", "north=speed"], "current.variables.north"),
         (["--current-vars", "north=vo"], "--current"),
+        (["--sensor-noise", "position=-0.5"], "position = -0.5: must be >= 0"),
+        (["--sensor-noise", "heading=1"], "KEY=VALUE with KEY one of position"),
+        (["--sensor-noise", "rate=fast"], "not a number"),
     ]
     out = tmp_path / "never"
     for extra, words in cases:

@@ -13,7 +13,8 @@ Monte Carlo section, measured side by side on the same flights of the space1 pla
 (1 000 samples, 50 with ``--quick``; 20 % mismatch, 0.2 m/s current noise, 5° heading σ):
 
 - ``robust``: :func:`auvopt.experiments.robustness.robustness` — batches of a CasADi ``map``
-  over samples on a 2-worker dask ``LocalCluster`` (cluster start-up included);
+  over samples on its default dask ``LocalCluster`` (in this process, each map on 2 C++ threads;
+  cluster start-up included);
 - ``one-by-one``: the same flights (same plants, starts and currents) through
   :func:`auvopt.simulate`, one call each, in this process.
 
@@ -189,7 +190,7 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
     tic, cpu = time.perf_counter(), time.process_time()
     res_sync = robustness(path, scenario, options, settings=settings, scheduler="sync")
     t_sync, cpu_sync = time.perf_counter() - tic, time.process_time() - cpu
-    tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
+    _, tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
     tic, cpu = time.perf_counter(), time.process_time()
     verified = []
     for task in tasks:

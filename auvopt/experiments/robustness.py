@@ -9,7 +9,10 @@
   ``N(0, heading_error²)`` (degrees in the options), surge ``|N(0, speed_sigma²)|`` (m/s) instead
   of §6's ``u = 0``;
 - **current perturbation**: a uniform horizontal current ``N(0, current_sigma²)`` per component
-  (m/s, north and east) added to the scenario's own ``[current]`` (or to still water).
+  (m/s, north and east) added to the scenario's own ``[current]`` (or to still water);
+- optional **sensor noise** (:mod:`auvopt.sim.noise`, default off): Gaussian errors on the
+  navigation solution that guidance and controller see, drawn at every RK4 step from the
+  sample's own noise stream.
 
 Every number is drawn up front, sample ``i`` from its own stream spawned from
 ``numpy.random.SeedSequence(seed)`` (:func:`draw_samples`), so a row depends on the seed and its
@@ -34,6 +37,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from auvopt.experiments.study import SYNC, _check_scheduler, _ClientFor
+from auvopt.sim.noise import SensorNoise
 from auvopt.sim.settings import TrackingSettings
 from auvopt.sim.simulate import initial_state
 from auvopt.vehicle.params import AUVParams
@@ -85,6 +89,9 @@ class RobustnessOptions:
     """Flights per CasADi ``map`` call and per dask task (>= 1)."""
     n_paths: int = 200
     """How many flown trajectories (the first ones) to keep for the fan figure."""
+    sensor_noise: SensorNoise = SensorNoise()
+    """Standard deviations of the navigation noise (:class:`~auvopt.sim.noise.SensorNoise`;
+    default all zero, no noise)."""
 
     def __post_init__(self):
         for name in ("samples", "batch_size"):
@@ -110,6 +117,10 @@ class RobustnessOptions:
             )
         if self.guidance not in ("lookahead", "ilos"):
             raise RobustnessError(f"guidance = {self.guidance!r}: must be lookahead or ilos")
+        if not isinstance(self.sensor_noise, SensorNoise):
+            raise RobustnessError(
+                f"sensor_noise = {self.sensor_noise!r}: must be a SensorNoise (auvopt.sim.noise)"
+            )
 
 
 @dataclass(frozen=True)
@@ -126,6 +137,9 @@ class Samples:
     """``(N,)`` (m/s)."""
     current: np.ndarray
     """``(N, 3)`` added uniform current (m/s, NED; ``u_D = 0``)."""
+    noise_seeds: tuple = ()
+    """``N`` ``SeedSequence``: sample ``i``'s sensor-noise stream (``noise_seed`` of
+    :func:`auvopt.simulate`), the first child of its own stream."""
 
 
 def draw_samples(options: RobustnessOptions) -> Samples:
@@ -134,7 +148,8 @@ def draw_samples(options: RobustnessOptions) -> Samples:
     Sample ``i`` draws from its own stream ``default_rng(SeedSequence(seed).spawn(N)[i])`` in a
     fixed order (10 mismatch factors, 3 position errors, heading, surge, 2 current components),
     so its inputs depend on ``(seed, i)`` only: the first 100 samples of a 1 000-sample run are
-    those of a 100-sample run with the same seed.
+    those of a 100-sample run with the same seed.  The sensor noise of sample ``i`` comes from
+    the first child ``SeedSequence`` of its stream, drawn during the flight.
     """
     n, m = options.samples, options.mismatch
     factors = np.empty((n, len(MISMATCH_PARAMETERS)))
@@ -142,45 +157,59 @@ def draw_samples(options: RobustnessOptions) -> Samples:
     heading = np.empty(n)
     surge = np.empty(n)
     current = np.zeros((n, 3))
+    noise_seeds = []
     for i, child in enumerate(np.random.SeedSequence(options.seed).spawn(n)):
+        noise_seeds.append(child.spawn(1)[0])
         rng = np.random.default_rng(child)
         factors[i] = rng.uniform(1.0 - m, 1.0 + m, len(MISMATCH_PARAMETERS))
         position[i] = rng.normal(0.0, options.position_sigma, 3)
         heading[i] = rng.normal(0.0, math.radians(options.heading_error_deg))
         surge[i] = abs(rng.normal(0.0, options.speed_sigma))
         current[i, :2] = rng.normal(0.0, options.current_sigma, 2)
-    return Samples(factors, position, heading, surge, current)
+    return Samples(factors, position, heading, surge, current, tuple(noise_seeds))
+
+
+@dataclass(frozen=True)
+class _Shared:
+    """What every batch of a run shares, sent to each worker once (``Client.scatter``)."""
+
+    waypoints: np.ndarray
+    scenario: object
+    settings: TrackingSettings
+    kernel: object
+    """A :class:`~auvopt.sim.batch.BatchKernel` made in the client (no graph building on the
+    workers); its ``parameters`` are those of the first batch, each task carries its own."""
 
 
 @dataclass(frozen=True)
 class _Task:
     start: int
-    waypoints: np.ndarray
-    scenario: object
-    settings: TrackingSettings
-    current: object
     x0s: np.ndarray
-    plants: tuple
-    offsets: np.ndarray
+    parameters: np.ndarray
+    """``(n, n_p)`` run-time parameters of the batch's samples (plant, current offset)."""
     keep_paths: int
-    kernel: object = None
-    """The :class:`~auvopt.sim.batch.BatchKernel` made in the client (no graph building on the
-    workers)."""
+    plants: tuple
+    """The samples' simulated vehicles (the plant part of ``parameters``)."""
+    offsets: np.ndarray
+    """``(n, 3)`` the samples' added uniform currents (m/s, NED)."""
+    noise_seeds: tuple = ()
+    """The samples' sensor-noise seeds (used when the kernel has sensor noise)."""
 
 
-def _run_task(task: _Task) -> dict:
+def _run_task(shared: _Shared, task: _Task, threads: int = 1) -> dict:
     """One batch: returns per-sample arrays and the kept trajectories (a pure function)."""
     from auvopt.sim.batch import simulate_batch
 
     r = simulate_batch(
-        task.waypoints,
-        task.scenario,
-        task.settings,
+        shared.waypoints,
+        shared.scenario,
+        shared.settings,
         task.x0s,
-        list(task.plants),
-        task.offsets,
-        current=task.current,
-        kernel=task.kernel,
+        [],
+        np.zeros((0, 3)),
+        kernel=replace(shared.kernel, parameters=task.parameters),
+        threads=threads,
+        noise_seeds=task.noise_seeds,
     )
     out = {k: v for k, v in asdict(r).items() if k != "paths"}
     out["start"] = task.start
@@ -256,22 +285,12 @@ def _build_tasks(W, scenario, settings, current, samples, options):
         )
         keep = max(0, min(len(idx), options.n_paths - start))
         offsets = samples.current[idx.start : idx.stop]
-        kernel = prepare_batch(W, scenario, settings, plants, offsets, current)
-        tasks.append(
-            _Task(
-                start,
-                W,
-                scenario,
-                settings,
-                current,
-                x0s,
-                plants,
-                offsets,
-                keep,
-                kernel,
-            )
+        kernel = prepare_batch(
+            W, scenario, settings, plants, offsets, current, options.sensor_noise
         )
-    return tasks
+        seeds = samples.noise_seeds[idx.start : idx.stop]
+        tasks.append(_Task(start, x0s, kernel.parameters, keep, plants, offsets, seeds))
+    return _Shared(W, scenario, settings, kernel), tasks
 
 
 def robustness(
@@ -291,8 +310,10 @@ def robustness(
 
     ``options``: :class:`RobustnessOptions`; ``settings``: the nominal tracking settings
     (``options.guidance`` replaces their guidance); ``current``: the base current (default the
-    scenario's); ``scheduler``: ``None`` (a LocalCluster of ``n_workers`` processes), an address,
-    a ``distributed.Client`` or ``"sync"``; ``progress``: a tqdm bar on stderr (silent when
+    scenario's); ``scheduler``: ``None`` (a LocalCluster in this process: one worker thread, each
+    batch's CasADi map on ``n_workers`` C++ threads), an address or a ``distributed.Client`` (one
+    thread per batch, the cluster's workers in parallel) or ``"sync"`` (this process without dask,
+    ``n_workers`` C++ threads per map); ``progress``: a tqdm bar on stderr (silent when
     stderr is not a terminal); ``on_batch``: called with the number of flights done after each
     batch arrives.
     """
@@ -311,13 +332,15 @@ def robustness(
     field = resolve_current(current, scenario)
     samples = draw_samples(options)
     tic = time.perf_counter()
-    tasks = _build_tasks(W, scenario, settings, field, samples, options)
-    parts = _execute(tasks, scheduler, n_workers, retries, progress, options.samples, on_batch)
+    shared, tasks = _build_tasks(W, scenario, settings, field, samples, options)
+    parts = _execute(
+        shared, tasks, scheduler, n_workers, retries, progress, options.samples, on_batch
+    )
     wall = time.perf_counter() - tic
     return _collect(parts, samples, options, W, scenario, settings, field, wall)
 
 
-def _execute(tasks, scheduler, n_workers, retries, progress, total, on_batch) -> list[dict]:
+def _execute(shared, tasks, scheduler, n_workers, retries, progress, total, on_batch) -> list[dict]:
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc="robust", unit="flight", disable=None if progress else True)
@@ -332,12 +355,22 @@ def _execute(tasks, scheduler, n_workers, retries, progress, total, on_batch) ->
     try:
         if scheduler == SYNC:
             for t in tasks:
-                done(_run_task(t))
+                done(_run_task(shared, t, n_workers))
         else:
             from distributed import as_completed
 
-            with _ClientFor(scheduler, n_workers) as client:
-                futures = [client.submit(_run_task, t, pure=False, retries=retries) for t in tasks]
+            # the default cluster: one worker thread in this process, each batch's CasADi map on
+            # n_workers C++ threads (no worker processes to start, nothing to serialise); an
+            # existing cluster: one thread per task, its workers in parallel
+            own = scheduler is None
+            threads = n_workers if own else 1
+            with _ClientFor(scheduler, 1 if own else n_workers, processes=not own) as client:
+                # the compiled kernel (~260 kB) goes to every worker once, not with every task
+                common = client.scatter(shared, broadcast=True, hash=False)
+                futures = [
+                    client.submit(_run_task, common, t, threads, pure=False, retries=retries)
+                    for t in tasks
+                ]
                 for fut in as_completed(futures):
                     done(fut.result())
     finally:
@@ -402,6 +435,7 @@ def _collect(parts, samples, options, W, scenario, settings, field, wall) -> Rob
         "options": asdict(options),
         "scenario": scenario.name,
         "current": None if field is None else field.describe(),
+        "sensor_noise": options.sensor_noise.to_dict() if options.sensor_noise.enabled else None,
         "settings": settings.to_dict(),
         "waypoints": W.tolist(),
         "wall_time_s": wall,
@@ -434,6 +468,12 @@ def add_arguments(p, positive_int, seed) -> None:
     )
     p.add_argument(
         "--guidance", choices=("lookahead", "ilos"), default=d.guidance, help="(lookahead)"
+    )
+    p.add_argument(
+        "--sensor-noise",
+        metavar="position=M,attitude=DEG,velocity=M/S,rate=DEG/S",
+        help="σ of the navigation noise guidance and controller see, per step (default none; "
+        "omitted keys 0)",
     )
     p.add_argument(
         "--current",
@@ -499,6 +539,9 @@ def cli_robust(args, data, scenario, W) -> int:
         current_sigma=args.current_sigma,
         heading_error_deg=args.heading_error,
         guidance=args.guidance,
+        sensor_noise=SensorNoise()
+        if args.sensor_noise is None
+        else SensorNoise.parse(args.sensor_noise),
     )
     current = _cli_current(args, scenario)
     result = robustness(

@@ -504,10 +504,13 @@ def _run_on_dask(todo, scheduler, n_workers, retries, record, failed):
 
 
 class _ClientFor:
-    """Context manager: a ``distributed.Client`` for ``scheduler`` (see :func:`study`)."""
+    """Context manager: a ``distributed.Client`` for ``scheduler`` (see :func:`study`).
 
-    def __init__(self, scheduler, n_workers):
-        self.scheduler, self.n_workers = scheduler, n_workers
+    ``processes=False``: the LocalCluster's workers are threads of this process (no start-up of
+    worker processes)."""
+
+    def __init__(self, scheduler, n_workers, processes: bool = True):
+        self.scheduler, self.n_workers, self.processes = scheduler, n_workers, processes
         self._own: list = []
 
     def __enter__(self):
@@ -519,7 +522,7 @@ class _ClientFor:
             cluster = LocalCluster(
                 n_workers=self.n_workers,
                 threads_per_worker=1,
-                processes=True,
+                processes=self.processes,
                 dashboard_address=None,
             )
             self._own.append(cluster)

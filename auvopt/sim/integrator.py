@@ -94,11 +94,13 @@ class ClosedLoop:
     """Generated closed-loop Functions for one vehicle and waypoint capacity.
 
     ``step``: ``(z[15], p) -> (z_next[15], out[18])``; ``horizon``: ``chunk`` steps at once,
-    ``(z0[15], p) -> (Z[15 × chunk], OUT[18 × chunk])``; ``rhs``: the continuous closed loop
-    ``(x[10], k, p) -> xdot[10]`` at t = 0 for reference integrators (``rhs_t`` adds the time
-    input ``t``; with ILOS ``x`` carries the two integral states, 12 rows); ``backend``:
-    ``"compiled"`` or ``"vm"``.  ``guidance``, ``current`` and ``runtime_plant`` are the options
-    of :func:`closed_loop` it was built with.
+    ``(z0[15], p) -> (Z[15 × chunk], OUT[18 × chunk])`` (with ``sensor_noise`` a third input,
+    the noise ``[10 × chunk]`` of every step, :mod:`auvopt.sim.noise`); ``rhs``: the continuous
+    closed loop ``(x[10], k, p) -> xdot[10]`` at t = 0 for reference integrators, without sensor
+    noise (``rhs_t`` adds the time input ``t``; with ILOS ``x`` carries the two integral states,
+    12 rows); ``backend``: ``"compiled"`` or ``"vm"``.  ``guidance``, ``current``,
+    ``runtime_plant`` and ``sensor_noise`` are the options of :func:`closed_loop` it was built
+    with.
     """
 
     step: ca.Function
@@ -111,10 +113,11 @@ class ClosedLoop:
     guidance: str = "lookahead"
     current: object = None
     runtime_plant: bool = False
+    sensor_noise: bool = False
 
     def runner(self, p: np.ndarray) -> HorizonRunner:
         """A zero-copy caller of :attr:`horizon` for the parameter vector ``p``."""
-        return HorizonRunner(self.horizon, p, self.chunk)
+        return HorizonRunner(self.horizon, p, self.chunk, self.sensor_noise)
 
     def parameter_vector(
         self, settings, waypoints: np.ndarray, current_offset=(0.0, 0.0, 0.0), plant=None
@@ -145,11 +148,12 @@ class HorizonRunner:
     """Calls a horizon Function through CasADi's buffer interface (no DM conversions).
 
     ``run(z)`` integrates ``chunk`` steps from the loop state ``z`` and returns views
-    ``(Z, OUT)`` of shapes ``(12, chunk)`` and ``(18, chunk)``, overwritten by the next call.
+    ``(Z, OUT)`` of shapes ``(12, chunk)`` and ``(18, chunk)``, overwritten by the next call;
+    with ``noise=True``, ``run(z, n)`` takes the ``(chunk, 10)`` sensor noise of the steps.
     Not thread-safe: make one runner per simulation.
     """
 
-    def __init__(self, horizon: ca.Function, p: np.ndarray, chunk: int):
+    def __init__(self, horizon: ca.Function, p: np.ndarray, chunk: int, noise: bool = False):
         self._buf, self._trigger = horizon.buffer()
         self._z = np.zeros(N_Z)
         self._p = np.ascontiguousarray(p, dtype=float)
@@ -159,9 +163,14 @@ class HorizonRunner:
         self._buf.set_arg(1, memoryview(self._p))
         self._buf.set_res(0, memoryview(self._Z))
         self._buf.set_res(1, memoryview(self._O))
+        if noise:
+            self._n = np.zeros((chunk, N_STATES))
+            self._buf.set_arg(2, memoryview(self._n))
 
-    def run(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, z: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         self._z[:] = z
+        if noise is not None:
+            self._n[:] = noise
         self._trigger()
         return self._Z.T, self._O.T
 
@@ -174,7 +183,12 @@ def _capacity_for(n_points: int) -> int:
 
 
 def _build_symbolic(
-    params: AUVParams, capacity: int, current=None, guidance="lookahead", runtime_plant=False
+    params: AUVParams,
+    capacity: int,
+    current=None,
+    guidance="lookahead",
+    runtime_plant=False,
+    sensor_noise=False,
 ):
     n_c = len(CONTROLLER_PARAMETERS)
     ilos = guidance == "ilos"
@@ -194,6 +208,11 @@ def _build_symbolic(
         plant = params
     W = ca.reshape(p[n_c + _N_EXTRA + n_plant :], 3, capacity)
     x, k, done, t, gi = z[:N_STATES], z[N_STATES], z[N_STATES + 1], z[_T], z[_I : _I + 2]
+    # sensor noise (auvopt.sim.noise): guidance, switching and controller see x + n
+    noise = ca.SX.sym("noise", N_STATES) if sensor_noise else None
+
+    def measured(xs):
+        return xs if noise is None else xs + noise
 
     def point(j):
         acc = ca.SX.zeros(3)
@@ -202,9 +221,10 @@ def _build_symbolic(
         return acc
 
     P0, P1 = point(k), point(k + 1)
-    x_e, _, _ = path_frame_errors(x[0:3], P0, P1)
+    xm = measured(x)
+    x_e, _, _ = path_frame_errors(xm[0:3], P0, P1)
     seg_len = ca.norm_2(P1 - P0)
-    dist_next = ca.norm_2(x[0:3] - P1)
+    dist_next = ca.norm_2(xm[0:3] - P1)
     is_last = k >= n_seg - 1
     switch = should_switch(x_e, seg_len, dist_next, R_acc, is_last)
     advance = ca.logic_and(switch, ca.logic_not(is_last))
@@ -213,13 +233,14 @@ def _build_symbolic(
     P0n = ca.if_else(advance, P1, P0)
     P1n = ca.if_else(advance, point(k + 2), P1)
 
-    def closed(xs, ts, A, B):
-        """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B."""
+    def closed(xs, ts, A, B, sense=measured):
+        """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B; the
+        controller sees ``sense(x)``."""
         v_c = vc_fun(xs[0:3], ts) + dvc
         if ilos:
-            out = kappa(xs[:N_STATES], A, B, c, ca.vertcat(xs[N_STATES:], sig))
+            out = kappa(sense(xs[:N_STATES]), A, B, c, ca.vertcat(xs[N_STATES:], sig))
             return ca.vertcat(auv_xdot(xs[:N_STATES], out[0], plant, v_c), out[5])
-        return auv_xdot(xs, kappa(xs, A, B, c)[0], plant, v_c)
+        return auv_xdot(xs, kappa(sense(xs), A, B, c)[0], plant, v_c)
 
     s0 = ca.vertcat(x, gi) if ilos else x
     k1 = closed(s0, t, P0n, P1n)
@@ -232,20 +253,21 @@ def _build_symbolic(
         i_h, i_v = CONTROLLER_PARAMETERS.index("delta_h"), CONTROLLER_PARAMETERS.index("delta_v")
         bound = ca.vertcat(c[i_h] / sig[0], c[i_v] / sig[1])
         g_next = ca.if_else(done_new, gi, ca.fmin(ca.fmax(s_rk4[N_STATES:], -bound), bound))
-        kout = kappa(x, P0n, P1n, c, ca.vertcat(gi, sig))
+        kout = kappa(xm, P0n, P1n, c, ca.vertcat(gi, sig))
     else:
         g_next = gi
-        kout = kappa(x, P0n, P1n, c)
+        kout = kappa(xm, P0n, P1n, c)
     t_next = ca.if_else(done_new, t, t + dt)
     tau, tau_raw, guide, err, path_err = kout[:5]
     out = ca.vertcat(tau, tau_raw, guide, err, path_err, k_new, done_new)
     z_next, out = ca.cse([ca.vertcat(x_next, k_new, done_new, t_next, g_next), out])
-    step = ca.Function("auv_step", [z, p], [z_next, out], ["z", "p"], ["z_next", "out"])
+    inputs, names = ([z, p], ["z", "p"]) if noise is None else ([z, p, noise], ["z", "p", "noise"])
+    step = ca.Function("auv_step", inputs, [z_next, out], names, ["z_next", "out"])
 
     xs = ca.SX.sym("x", N_STATES + (2 if ilos else 0))
     ks = ca.SX.sym("k")
     ts = ca.SX.sym("t")
-    xdot = closed(xs, ts, point(ks), point(ks + 1))
+    xdot = closed(xs, ts, point(ks), point(ks + 1), sense=lambda v: v)  # noiseless reference
     rhs_t = ca.Function("auv_rhs_t", [xs, ks, p, ts], [xdot], ["x", "k", "p", "t"], ["xdot"])
     rhs = ca.Function(
         "auv_rhs", [xs, ks, p], [ca.substitute(xdot, ts, 0.0)], ["x", "k", "p"], ["xdot"]
@@ -290,7 +312,7 @@ def _compile(fun: ca.Function) -> ca.Function | None:
                 src.write_text(source)
                 tmp_so = Path(tmp) / "horizon.so"
                 subprocess.run(
-                    [cc, "-O2", "-fPIC", "-shared", str(src), "-o", str(tmp_so), "-lm"],
+                    [cc, "-O3", "-fPIC", "-shared", str(src), "-o", str(tmp_so), "-lm"],
                     check=True,
                     capture_output=True,
                     timeout=300,
@@ -312,6 +334,7 @@ def closed_loop(
     current=None,
     guidance: str = "lookahead",
     runtime_plant: bool = False,
+    sensor_noise: bool = False,
 ) -> ClosedLoop:
     """The (cached) generated closed loop for ``n_points`` waypoints (start and goal included).
 
@@ -320,19 +343,25 @@ def closed_loop(
     :class:`~auvopt.planning.current.CurrentField` (or None, still water) built into the loop as
     a CasADi interpolant; ``guidance``: ``"lookahead"`` (§7) or ``"ilos"``
     (:mod:`auvopt.guidance.ilos`); ``runtime_plant``: the simulated vehicle's parameters are
-    run-time inputs (model mismatch: the controller keeps ``params``).
+    run-time inputs (model mismatch: the controller keeps ``params``); ``sensor_noise``: the
+    step and the horizon take the sensor noise of every step (:mod:`auvopt.sim.noise`).
     """
     capacity = _capacity_for(n_points)
-    key = (params, capacity, chunk, backend, current, guidance, runtime_plant)
+    key = (params, capacity, chunk, backend, current, guidance, runtime_plant, sensor_noise)
     with _lock:
         hit = _cache.get(key)
         if hit is not None:
             return hit
-        step, rhs, rhs_t = _build_symbolic(params, capacity, current, guidance, runtime_plant)
+        step, rhs, rhs_t = _build_symbolic(
+            params, capacity, current, guidance, runtime_plant, sensor_noise
+        )
         z0 = ca.MX.sym("z0", N_Z)
         p = ca.MX.sym("p", step.size1_in(1))
-        Z, O = step.mapaccum("auv_steps", chunk)(z0, ca.repmat(p, 1, chunk))
-        horizon = ca.Function("auv_horizon", [z0, p], [Z, O], ["z0", "p"], ["Z", "OUT"])
+        args, names = [z0, p], ["z0", "p"]
+        if sensor_noise:
+            args, names = [*args, ca.MX.sym("noise", N_STATES, chunk)], [*names, "noise"]
+        Z, O = step.mapaccum("auv_steps", chunk)(args[0], ca.repmat(p, 1, chunk), *args[2:])
+        horizon = ca.Function("auv_horizon", args, [Z, O], names, ["Z", "OUT"])
         used = "vm"
         if backend in ("auto", "compiled"):
             compiled = _compile(horizon)
@@ -341,7 +370,17 @@ def closed_loop(
             elif backend == "compiled":
                 raise RuntimeError("compiling the CasADi closed-loop integrator failed")
         loop = ClosedLoop(
-            step, horizon, rhs, capacity, chunk, used, rhs_t, guidance, current, runtime_plant
+            step,
+            horizon,
+            rhs,
+            capacity,
+            chunk,
+            used,
+            rhs_t,
+            guidance,
+            current,
+            runtime_plant,
+            sensor_noise,
         )
         _cache[key] = loop
         return loop

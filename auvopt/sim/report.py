@@ -128,6 +128,9 @@ class TrackingReport:
     intrusion_time, tightest_t, tightest_point (empty without a scenario)."""
     current: str | None = None
     """The ocean current flown in (one line, see ``CurrentField.describe``); None in still water."""
+    sensor_noise: dict | None = None
+    """The navigation noise flown with (:class:`~auvopt.sim.noise.SensorNoise` fields and the
+    ``seed``); None without."""
 
     @property
     def n_samples(self) -> int:

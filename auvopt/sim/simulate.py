@@ -12,6 +12,7 @@ from auvopt.guidance.lookahead import segment_angles
 from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
 from auvopt.sim.integrator import N_Z, closed_loop
 from auvopt.sim.margins import margin_checks
+from auvopt.sim.noise import SensorNoise, SensorNoiseError, noise_generator
 from auvopt.sim.report import TrackingReport
 from auvopt.sim.settings import SettingsError, TrackingSettings
 from auvopt.vehicle.model import N_STATES
@@ -142,7 +143,16 @@ def _resolve_scenario(scenario):
 
 
 def simulate(
-    waypoints, scenario=None, settings=None, *, x0=None, current=None, plant=None, **overrides
+    waypoints,
+    scenario=None,
+    settings=None,
+    *,
+    x0=None,
+    current=None,
+    plant=None,
+    sensor_noise=None,
+    noise_seed=0,
+    **overrides,
 ) -> TrackingReport:
     """Fly the planned polyline in closed loop and report whether it is verified (§9).
 
@@ -165,6 +175,11 @@ def simulate(
     plant : AUVParams, optional
         The simulated vehicle when it differs from the controller's model ``settings.vehicle``
         (model mismatch); its parameters are run-time inputs of the generated loop.
+    sensor_noise : SensorNoise, optional
+        Gaussian noise on the navigation solution that guidance and controller see
+        (:mod:`auvopt.sim.noise`); default none.  All deviations zero is no noise.
+    noise_seed : int, SeedSequence or Generator
+        The seed of the noise (``numpy.random.default_rng(noise_seed)``), default 0.
     **overrides
         Fields of :class:`TrackingSettings` to replace (an unknown name raises
         :class:`~auvopt.sim.settings.SettingsError`).
@@ -183,6 +198,8 @@ def simulate(
 
     field = resolve_current(current, scenario)
     built, offset = split_current(field)
+    noise = _check_noise(sensor_noise)
+    rng = None if noise is None else noise_generator(noise_seed)
     loop = closed_loop(
         settings.vehicle,
         W.shape[0],
@@ -191,6 +208,7 @@ def simulate(
         current=built,
         guidance=settings.guidance,
         runtime_plant=plant is not None,
+        sensor_noise=noise is not None,
     )
     p = loop.parameter_vector(settings, W, current_offset=offset, plant=plant)
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
@@ -207,7 +225,7 @@ def simulate(
     tic = time.perf_counter()
     runner = loop.runner(p)
     while n_done < n_max:
-        Zc, Oc = runner.run(z)
+        Zc, Oc = runner.run(z, None if noise is None else noise.draw(rng, loop.chunk))
         Zc, Oc = Zc.copy(), Oc.copy()
         Zs.append(Zc)
         Os.append(Oc)
@@ -228,14 +246,29 @@ def simulate(
         end = n_max
     Z = Z[:, : end + 1]
     if O.shape[1] < Z.shape[1]:
-        O = np.hstack([O, loop.step(Z[:, -1], p)[1].full()])
+        last = (Z[:, -1], p) if noise is None else (Z[:, -1], p, np.zeros(N_STATES))
+        O = np.hstack([O, loop.step(*last)[1].full()])
     O = O[:, : Z.shape[1]]
     wall = time.perf_counter() - tic
 
     report = _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, loop, wall)
     if field is not None:
         report = replace(report, current=field.describe())
+    if noise is not None:
+        seed = noise_seed if isinstance(noise_seed, (int, np.integer)) else repr(noise_seed)
+        report = replace(report, sensor_noise={**noise.to_dict(), "seed": seed})
     return report
+
+
+def _check_noise(sensor_noise) -> SensorNoise | None:
+    """The :class:`SensorNoise` to fly with, None when off (absent or all deviations zero)."""
+    if sensor_noise is None:
+        return None
+    if not isinstance(sensor_noise, SensorNoise):
+        raise SensorNoiseError(
+            f"sensor_noise = {sensor_noise!r}: must be a SensorNoise (auvopt.sim.noise)"
+        )
+    return sensor_noise if sensor_noise.enabled else None
 
 
 def split_current(field):

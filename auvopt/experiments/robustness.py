@@ -357,14 +357,20 @@ def _execute(shared, tasks, scheduler, n_workers, retries, progress, total, on_b
             for t in tasks:
                 done(_run_task(shared, t, n_workers))
         else:
+            import dask
             from distributed import as_completed
 
             # the default cluster: one worker thread in this process, each batch's CasADi map on
-            # n_workers C++ threads (no worker processes to start, nothing to serialise); an
+            # n_workers C++ threads (no worker processes to start, nothing to serialise; without
+            # the worker's statistical profiler, which samples this process every 10 ms); an
             # existing cluster: one thread per task, its workers in parallel
             own = scheduler is None
             threads = n_workers if own else 1
-            with _ClientFor(scheduler, 1 if own else n_workers, processes=not own) as client:
+            quiet = {"distributed.worker.profile.enabled": False} if own else {}
+            with (
+                dask.config.set(quiet),
+                _ClientFor(scheduler, 1 if own else n_workers, processes=not own) as client,
+            ):
                 # the compiled kernel (~260 kB) goes to every worker once, not with every task
                 common = client.scatter(shared, broadcast=True, hash=False)
                 futures = [

@@ -104,6 +104,7 @@ def _loop_for(W, settings, field, noisy):
         guidance=settings.guidance,
         runtime_plant=True,
         sensor_noise=noisy,
+        min_capacity=2,  # the tightest capacity: the path is the same for the whole batch
     )
 
 

@@ -175,8 +175,8 @@ class HorizonRunner:
         return self._Z.T, self._O.T
 
 
-def _capacity_for(n_points: int) -> int:
-    cap = _MIN_CAPACITY
+def _capacity_for(n_points: int, min_capacity: int = _MIN_CAPACITY) -> int:
+    cap = min_capacity
     while cap < n_points:
         cap *= 2
     return cap
@@ -335,6 +335,7 @@ def closed_loop(
     guidance: str = "lookahead",
     runtime_plant: bool = False,
     sensor_noise: bool = False,
+    min_capacity: int = _MIN_CAPACITY,
 ) -> ClosedLoop:
     """The (cached) generated closed loop for ``n_points`` waypoints (start and goal included).
 
@@ -345,8 +346,13 @@ def closed_loop(
     (:mod:`auvopt.guidance.ilos`); ``runtime_plant``: the simulated vehicle's parameters are
     run-time inputs (model mismatch: the controller keeps ``params``); ``sensor_noise``: the
     step and the horizon take the sensor noise of every step (:mod:`auvopt.sim.noise`).
+    ``min_capacity``: the smallest waypoint capacity (a power of two; the capacity is the first
+    power of two from it that holds ``n_points``).  The default 16 lets one compiled loop serve
+    every path of up to 16 points; a loop for many flights of one path takes the tightest
+    capacity, since the segment look-up costs a few instructions per capacity slot and step (the
+    selected waypoint is the same number either way).
     """
-    capacity = _capacity_for(n_points)
+    capacity = _capacity_for(n_points, min_capacity)
     key = (params, capacity, chunk, backend, current, guidance, runtime_plant, sensor_noise)
     with _lock:
         hit = _cache.get(key)

@@ -3,9 +3,12 @@
 Each sample has its own initial state, its own simulated vehicle (the *plant* parameters,
 :data:`~auvopt.sim.integrator.PLANT_PARAMETERS`, while the controller keeps the nominal model of
 ``settings.vehicle``: model mismatch) and its own uniform current offset added to the field.
-The closed loop is the one of :func:`auvopt.simulate` built with ``runtime_plant=True``; its
-state-only horizon (the per-step outputs dropped, so one controller evaluation per step less)
-is compiled once and called through ``Function.map(n, "serial")`` on all samples together.
+The closed loop is the one of :func:`auvopt.simulate` built with ``runtime_plant=True`` (and the
+tightest waypoint capacity); its state-only horizon (the per-step outputs dropped, so one
+controller evaluation per step less) is compiled once and called through
+``Function.map(m, "serial")`` (or ``"thread"``) on the unfinished samples together, ``m`` one of a
+few sizes ``n, ⌈n/2⌉, …, 1`` so that each map is built once per process.  With sensor noise
+(:mod:`auvopt.sim.noise`) each sample's noise comes from its own stream, chunk by chunk.
 
 The end of each flight and its verification follow :func:`auvopt.simulate` exactly (goal flag,
 divergence test, clearance to the non-inflated obstacles, containment in the space); a test

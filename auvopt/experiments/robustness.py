@@ -496,7 +496,12 @@ def add_arguments(p, positive_int, seed) -> None:
         metavar="ADDRESS",
         help="an existing dask scheduler (default: a local cluster; 'sync': in this process)",
     )
-    p.add_argument("--workers", type=positive_int, default=2, help="local cluster workers (2)")
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=2,
+        help="CPU threads of the local cluster or sync (2)",
+    )
     p.add_argument("--out", help="folder for the figures (default: the plan's folder)")
     p.add_argument("--json", help="result JSON (default OUT/robust.json)")
 

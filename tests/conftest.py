@@ -1,4 +1,5 @@
-"""Shared fixtures: an external dask cluster on 127.0.0.1 for the study and robustness tests."""
+"""Shared fixtures: an external dask cluster on 127.0.0.1 for the study and robustness tests, and
+the one-by-one flight inputs of a Monte Carlo sample."""
 
 import json
 import os
@@ -100,3 +101,23 @@ def external_cluster(tmp_path_factory):
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait(timeout=5)
+
+
+def sample_flight(samples, i, waypoints):
+    """``(x0, plant)`` of Monte Carlo sample ``i`` built here from the drawn numbers (the
+    documented sampling: factors on the mass and damping terms, start offsets, surge) for a
+    one-by-one ``simulate`` call."""
+    import numpy as np
+
+    from auvopt.experiments.robustness import MISMATCH_PARAMETERS
+    from auvopt.sim.simulate import initial_state
+    from auvopt.vehicle import AUVParams
+
+    base = AUVParams().to_dict()
+    factors = dict(zip(MISMATCH_PARAMETERS, samples.factors[i], strict=True))
+    plant = AUVParams(**{k: v * factors.get(k, 1.0) for k, v in base.items()})
+    x0 = initial_state(np.asarray(waypoints, dtype=float))
+    x0[0:3] += samples.position_error[i]
+    x0[4] += samples.heading_error[i]
+    x0[5] = samples.surge0[i]
+    return x0, plant

@@ -10,12 +10,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import sample_flight
 
 from auvopt.benchmarks.best_known import best_known
 from auvopt.cli import main
 from auvopt.control.lyapunov import controller_function
 from auvopt.experiments.robustness import (
-    MISMATCH_PARAMETERS,
     RobustnessOptions,
     draw_samples,
     robustness,
@@ -25,7 +25,6 @@ from auvopt.sim import TrackingSettings, simulate
 from auvopt.sim.integrator import N_Z, closed_loop
 from auvopt.sim.noise import SensorNoise, SensorNoiseError
 from auvopt.sim.simulate import initial_state
-from auvopt.vehicle import AUVParams
 
 SC = load_scenario("space1")
 W = np.array(best_known("space1")["waypoints"])
@@ -135,15 +134,8 @@ def test_batched_noisy_flights_equal_one_by_one_simulate():
     assert quiet.summary["sensor_noise"] is None
     assert [r["cross_track_rms"] for r in quiet.rows] != [r["cross_track_rms"] for r in res.rows]
     s = draw_samples(OPTS)
-    base = AUVParams().to_dict()
     for i, row in enumerate(res.rows):
-        plant = AUVParams(
-            **{**base, **{p: base[p] * s.factors[i, j] for j, p in enumerate(MISMATCH_PARAMETERS)}}
-        )
-        x0 = initial_state(W)
-        x0[0:3] += s.position_error[i]
-        x0[4] += s.heading_error[i]
-        x0[5] = s.surge0[i]
+        x0, plant = sample_flight(s, i, W)
         r = simulate(
             W,
             SC,

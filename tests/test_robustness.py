@@ -13,11 +13,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import sample_flight
 
 from auvopt.benchmarks.best_known import best_known
 from auvopt.cli import main
 from auvopt.experiments.robustness import (
-    MISMATCH_PARAMETERS,
     RobustnessError,
     RobustnessOptions,
     draw_samples,
@@ -27,8 +27,7 @@ from auvopt.experiments.robustness import (
 from auvopt.planning.scenario import load_scenario
 from auvopt.sim import TrackingSettings, simulate
 from auvopt.sim.metrics import flight_metrics
-from auvopt.sim.simulate import initial_state, obstacle_clearance, polyline_offsets
-from auvopt.vehicle import AUVParams
+from auvopt.sim.simulate import obstacle_clearance, polyline_offsets
 
 pytest.importorskip("distributed")
 
@@ -57,15 +56,8 @@ def test_rows_are_reproducible_from_the_seed(sync_result):
 def test_rows_equal_one_by_one_simulate(sync_result):
     """Every batched flight equals a simulate() call with the same plant, start and current."""
     s = draw_samples(OPTS)
-    base = AUVParams().to_dict()
     for i, row in enumerate(sync_result.rows):
-        plant = AUVParams(
-            **{**base, **{p: base[p] * s.factors[i, j] for j, p in enumerate(MISMATCH_PARAMETERS)}}
-        )
-        x0 = initial_state(W)
-        x0[0:3] += s.position_error[i]
-        x0[4] += s.heading_error[i]
-        x0[5] = s.surge0[i]
+        x0, plant = sample_flight(s, i, W)
         r = simulate(W, SC, x0=x0, plant=plant, current=s.current[i])
         assert row["verified"] == r.verified and row["reached_goal"] == r.reached_goal
         assert row["min_clearance"] == pytest.approx(r.min_clearance, abs=1e-9)

@@ -149,7 +149,7 @@ def _new_sections(r: dict) -> list[str]:
         lines.append(
             f"- Monte Carlo robustness of the space1 plan ({sim['mc_samples']:,} flights, 20 % "
             f"model mismatch, 0.2 m/s current noise): P(verified) {sim['mc_p_verified']:.3f} "
-            f"[{lo:.3f}, {hi:.3f}], {sim['mc_robust_s']:.1f} s on {sim['mc_workers']} workers, "
+            f"[{lo:.3f}, {hi:.3f}], {sim['mc_robust_s']:.1f} s on {sim['mc_workers']} threads, "
             f"{sim['mc_speedup']:.1f}× the same flights one by one."
         )
     return lines

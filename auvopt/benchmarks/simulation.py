@@ -224,7 +224,7 @@ def format_monte_carlo(r: dict) -> str:
     lo, hi = r["mc_p_verified_ci"]
     return (
         f"Monte Carlo, space1 plan, {r['mc_samples']} flights (20 % mismatch, 0.2 m/s current "
-        f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} workers vs "
+        f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} threads vs "
         f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x "
         f"(load average {r['mc_load_average']:.1f} on this machine)\n"
         f"  in one process (scheduler 'sync'): {r['mc_sync_s']:.1f} s wall, "

@@ -184,9 +184,10 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
     # compile both loops once (cached on disk), outside the timings
     robustness(path, scenario, RobustnessOptions(samples=1), scheduler="sync")
     auvopt.simulate(path, scenario, plant=settings.vehicle)
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     res = robustness(path, scenario, options, settings=settings, n_workers=workers)
-    t_robust = time.perf_counter() - tic
+    # the default cluster runs in this process: its CPU time is this process's
+    t_robust, cpu_robust = time.perf_counter() - tic, time.process_time() - cpu
     tic, cpu = time.perf_counter(), time.process_time()
     res_sync = robustness(path, scenario, options, settings=settings, scheduler="sync")
     t_sync, cpu_sync = time.perf_counter() - tic, time.process_time() - cpu
@@ -203,6 +204,8 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
         "mc_samples": samples,
         "mc_workers": workers,
         "mc_robust_s": t_robust,
+        "mc_robust_cpu_s": cpu_robust,
+        "mc_cpu_ratio": cpu_single / cpu_robust,
         "mc_one_by_one_s": t_single,
         "mc_speedup": t_single / t_robust,
         "mc_sync_s": t_sync,
@@ -226,7 +229,9 @@ def format_monte_carlo(r: dict) -> str:
         f"Monte Carlo, space1 plan, {r['mc_samples']} flights (20 % mismatch, 0.2 m/s current "
         f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} threads vs "
         f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x "
-        f"(load average {r['mc_load_average']:.1f} on this machine)\n"
+        f"(load average {r['mc_load_average']:.1f} on this machine); CPU "
+        f"{r['mc_robust_cpu_s']:.1f} s vs {r['mc_one_by_one_cpu_s']:.1f} s -> "
+        f"{r['mc_cpu_ratio']:.1f}x less\n"
         f"  in one process (scheduler 'sync'): {r['mc_sync_s']:.1f} s wall, "
         f"{r['mc_sync_cpu_s']:.1f} s CPU vs {r['mc_one_by_one_cpu_s']:.1f} s CPU one by one -> "
         f"{r['mc_cpu_ratio_sync']:.1f}x less CPU per flight; same rows: {r['mc_sync_rows_match']}\n"

@@ -13,11 +13,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import sample_flight
 
 from auvopt.benchmarks.best_known import best_known
 from auvopt.cli import main
 from auvopt.experiments.robustness import (
-    MISMATCH_PARAMETERS,
     RobustnessError,
     RobustnessOptions,
     draw_samples,
@@ -27,8 +27,7 @@ from auvopt.experiments.robustness import (
 from auvopt.planning.scenario import load_scenario
 from auvopt.sim import TrackingSettings, simulate
 from auvopt.sim.metrics import flight_metrics
-from auvopt.sim.simulate import initial_state, obstacle_clearance, polyline_offsets
-from auvopt.vehicle import AUVParams
+from auvopt.sim.simulate import obstacle_clearance, polyline_offsets
 
 pytest.importorskip("distributed")
 
@@ -43,7 +42,8 @@ def sync_result():
 
 
 def test_rows_are_reproducible_from_the_seed(sync_result):
-    again = robustness(W, SC, replace(OPTS, batch_size=6), scheduler="sync")
+    # another batching, and one C++ thread per map instead of two
+    again = robustness(W, SC, replace(OPTS, batch_size=6), scheduler="sync", n_workers=1)
     assert again.rows == sync_result.rows
     other = draw_samples(replace(OPTS, seed=8))
     assert not np.allclose(other.factors, draw_samples(OPTS).factors)
@@ -56,15 +56,8 @@ def test_rows_are_reproducible_from_the_seed(sync_result):
 def test_rows_equal_one_by_one_simulate(sync_result):
     """Every batched flight equals a simulate() call with the same plant, start and current."""
     s = draw_samples(OPTS)
-    base = AUVParams().to_dict()
     for i, row in enumerate(sync_result.rows):
-        plant = AUVParams(
-            **{**base, **{p: base[p] * s.factors[i, j] for j, p in enumerate(MISMATCH_PARAMETERS)}}
-        )
-        x0 = initial_state(W)
-        x0[0:3] += s.position_error[i]
-        x0[4] += s.heading_error[i]
-        x0[5] = s.surge0[i]
+        x0, plant = sample_flight(s, i, W)
         r = simulate(W, SC, x0=x0, plant=plant, current=s.current[i])
         assert row["verified"] == r.verified and row["reached_goal"] == r.reached_goal
         assert row["min_clearance"] == pytest.approx(r.min_clearance, abs=1e-9)
@@ -204,6 +197,9 @@ def test_cli_bad_options_exit_2_with_one_line(plan, tmp_path, capsys):
         (["--current", str(tmp_path / "missing.nc")], "no such file"),
         (["--current", str(nc), "--current-vars", "north=speed"], "current.variables.north"),
         (["--current-vars", "north=vo"], "--current"),
+        (["--sensor-noise", "position=-0.5"], "position = -0.5: must be >= 0"),
+        (["--sensor-noise", "heading=1"], "KEY=VALUE with KEY one of position"),
+        (["--sensor-noise", "rate=fast"], "not a number"),
     ]
     out = tmp_path / "never"
     for extra, words in cases:

@@ -13,7 +13,8 @@ Monte Carlo section, measured side by side on the same flights of the space1 pla
 (1 000 samples, 50 with ``--quick``; 20 % mismatch, 0.2 m/s current noise, 5° heading σ):
 
 - ``robust``: :func:`auvopt.experiments.robustness.robustness` — batches of a CasADi ``map``
-  over samples on a 2-worker dask ``LocalCluster`` (cluster start-up included);
+  over samples on its default dask ``LocalCluster`` (in this process, each map on 2 C++ threads;
+  cluster start-up included);
 - ``one-by-one``: the same flights (same plants, starts and currents) through
   :func:`auvopt.simulate`, one call each, in this process.
 
@@ -183,13 +184,14 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
     # compile both loops once (cached on disk), outside the timings
     robustness(path, scenario, RobustnessOptions(samples=1), scheduler="sync")
     auvopt.simulate(path, scenario, plant=settings.vehicle)
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     res = robustness(path, scenario, options, settings=settings, n_workers=workers)
-    t_robust = time.perf_counter() - tic
+    # the default cluster runs in this process: its CPU time is this process's
+    t_robust, cpu_robust = time.perf_counter() - tic, time.process_time() - cpu
     tic, cpu = time.perf_counter(), time.process_time()
     res_sync = robustness(path, scenario, options, settings=settings, scheduler="sync")
     t_sync, cpu_sync = time.perf_counter() - tic, time.process_time() - cpu
-    tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
+    _, tasks = _build_tasks(path, scenario, settings, None, draw_samples(options), options)
     tic, cpu = time.perf_counter(), time.process_time()
     verified = []
     for task in tasks:
@@ -202,6 +204,8 @@ def run_monte_carlo(samples: int = 1000, workers: int = 2) -> dict:
         "mc_samples": samples,
         "mc_workers": workers,
         "mc_robust_s": t_robust,
+        "mc_robust_cpu_s": cpu_robust,
+        "mc_cpu_ratio": cpu_single / cpu_robust,
         "mc_one_by_one_s": t_single,
         "mc_speedup": t_single / t_robust,
         "mc_sync_s": t_sync,
@@ -223,9 +227,11 @@ def format_monte_carlo(r: dict) -> str:
     lo, hi = r["mc_p_verified_ci"]
     return (
         f"Monte Carlo, space1 plan, {r['mc_samples']} flights (20 % mismatch, 0.2 m/s current "
-        f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} workers vs "
+        f"noise): auvopt.robustness {r['mc_robust_s']:.1f} s on {r['mc_workers']} threads vs "
         f"{r['mc_one_by_one_s']:.1f} s one by one through simulate -> {r['mc_speedup']:.1f}x "
-        f"(load average {r['mc_load_average']:.1f} on this machine)\n"
+        f"(load average {r['mc_load_average']:.1f} on this machine); CPU "
+        f"{r['mc_robust_cpu_s']:.1f} s vs {r['mc_one_by_one_cpu_s']:.1f} s -> "
+        f"{r['mc_cpu_ratio']:.1f}x less\n"
         f"  in one process (scheduler 'sync'): {r['mc_sync_s']:.1f} s wall, "
         f"{r['mc_sync_cpu_s']:.1f} s CPU vs {r['mc_one_by_one_cpu_s']:.1f} s CPU one by one -> "
         f"{r['mc_cpu_ratio_sync']:.1f}x less CPU per flight; same rows: {r['mc_sync_rows_match']}\n"

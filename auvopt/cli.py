@@ -177,7 +177,8 @@ def cmd_plan(args) -> int:
     if not rep.feasible:
         print(
             f"auvopt plan: no feasible path found on {scenario.name} with {args.algorithm} "
-            f"(violation V = {rep.V:.3g}); the goal may be unreachable",
+            f"(violation V = {rep.V:.3g}); the goal may be unreachable, or a route may need "
+            f"more than {len(result.waypoints) - 2} waypoints (--waypoints)",
             file=sys.stderr,
         )
     return EXIT_OK if rep.feasible else EXIT_INVALID

@@ -43,6 +43,13 @@ FIRST_PASS_TOL = 1e-6
 """IPOPT tolerance of the cheap first polish of every start."""
 REFINE_TOL = 1e-8
 """IPOPT tolerance of the refinement of the best first-pass result."""
+FIRST_PASS_MAX_ITER = 25
+"""IPOPT iteration limit per round of a first-pass polish call (a budget may lower it): enough
+to tell the starts' passages apart.  Measured with L-BFGS at 40,000 evaluations, seeds 1-3,
+limits 25/50 against 100/100 (first pass/refinement): mean fitness within 0.02 % on space1,
+forest, survey and wall, 0.24 % higher on narrow; the polish stage about half as long."""
+REFINE_MAX_ITER = 50
+"""IPOPT iteration limit per round of the refinement (a budget may lower it)."""
 MIN_POLISH_ITERATIONS = 6
 """IPOPT iterations per round a polish call should get at least; a small budget polishes fewer
 starts (the best by exact evaluation) rather than starving all of them."""
@@ -299,7 +306,7 @@ class Hybrid(Algorithm):
         )
         results = []
         for i, x in enumerate(starts):
-            r = self._budgeted_polish(x, FIRST_PASS_TOL, len(starts) - i + 1)
+            r = self._budgeted_polish(x, FIRST_PASS_TOL, FIRST_PASS_MAX_ITER, len(starts) - i + 1)
             if r is None:
                 break
             results.append(r)
@@ -307,7 +314,7 @@ class Hybrid(Algorithm):
             F = np.array([r.report.F for r in results])
             V = np.array([r.report.V for r in results])
             best = results[int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))]
-            refined = self._budgeted_polish(best.x, REFINE_TOL, 1)
+            refined = self._budgeted_polish(best.x, REFINE_TOL, REFINE_MAX_ITER, 1)
             if refined is not None:
                 results.append(refined)
             final_x = (refined or best).x
@@ -357,11 +364,11 @@ class Hybrid(Algorithm):
         order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])), kind="stable")
         return starts[order[:k]]
 
-    def _budgeted_polish(self, x, tol, calls_left):
-        """Polish ``x`` within an equal share of the work left among ``calls_left`` calls
-        (counted in ``evaluator.n_eval``); None if it does not fit."""
+    def _budgeted_polish(self, x, tol, max_iter, calls_left):
+        """Polish ``x`` with at most ``max_iter`` IPOPT iterations a round, within an equal share
+        of the work left among ``calls_left`` calls (counted in ``evaluator.n_eval``); None if it
+        does not fit."""
         exact = polish_eval_cap(self.polish_rounds) + 1  # + the final re-evaluation
-        max_iter = 100
         if self.n_max_evals is not None:
             left = (self.n_max_evals - self.evaluator.n_eval) // calls_left - exact
             max_iter = min(max_iter, left // (self.polish_rounds * self._iteration_work()))

@@ -80,8 +80,9 @@ _BED_INTERPOLANT = "bspline"
 """CasADi ``interpolant`` of the seabed inside the NLP: the cubic B-spline through the grid's
 depths.  The exact check's bilinear seabed has kinks along every grid line, where IPOPT's
 derivatives jump and its iterations stall (on the survey scene most polishes ended at the
-iteration limit with no improvement); the spline is C² and differs from the bilinear surface
-between the nodes by less than the grid's curvature allows, which ``seabed_slack`` absorbs."""
+iteration limit with no improvement); the spline is C².  Between the nodes it differs from the
+bilinear surface (on the survey grid by at most 1.18 m, 99 % of points within 0.93 m); where it
+lies deeper than ``seabed_slack`` covers, the exact check rejects the candidate as any other."""
 _LINE_SEARCH = (0.5, 0.25, 0.125)
 """Step fractions tried, in one exact batch, when an NLP solution fails the exact check."""
 

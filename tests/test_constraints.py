@@ -104,7 +104,7 @@ def test_deb_is_the_default_of_every_swarm():
 # ---------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("name", "mode"), itertools.product(ALGORITHMS, MODES))
+@pytest.mark.parametrize(("name", "mode"), list(itertools.product(ALGORITHMS, MODES)))
 def test_each_mode_reproducible_from_a_seed(name, mode):
     cls = ALGORITHMS[name]
     a, b, c = (
@@ -116,7 +116,7 @@ def test_each_mode_reproducible_from_a_seed(name, mode):
 
 
 @pytest.mark.parametrize(
-    ("name", "mode", "problem"), itertools.product(ALGORITHMS, MODES, ["g6", "g10"])
+    ("name", "mode", "problem"), list(itertools.product(ALGORITHMS, MODES, ["g6", "g10"]))
 )
 def test_never_infeasible_once_a_feasible_point_was_evaluated(name, mode, problem):
     cls = ALGORITHMS[name]
@@ -347,7 +347,7 @@ def test_general_preset_reproducible_from_a_seed(name):
     assert not np.array_equal(a.X, c.X)
 
 
-@pytest.mark.parametrize(("name", "problem"), itertools.product(GENERAL, ["g1", "g6", "g7"]))
+@pytest.mark.parametrize(("name", "problem"), list(itertools.product(GENERAL, ["g1", "g6", "g7"])))
 def test_general_preset_never_infeasible_once_a_feasible_point_was_evaluated(name, problem):
     for seed in (1, 2):
         rec = Recording(get_problem(problem))

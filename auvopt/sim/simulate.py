@@ -313,13 +313,10 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
     tau_max = np.array(settings.tau_max)
     effort = float(np.trapezoid(np.sum((taus / tau_max) ** 2, axis=1), t)) if n > 1 else 0.0
     if scenario is not None:
-        distances = None
-        if scenario.n_obstacles >= BROADPHASE_FROM and n:
-            # one grid for both: the clearance is the least per-sample distance (the same value)
-            distances = obstacle_distances(X[:, 0:3], scenario)
-            clearance = float(distances.min())
-        else:
-            clearance = obstacle_clearance(X[:, 0:3], scenario)
+        # the per-sample distances once, for the clearance (their least value, the same as
+        # obstacle_clearance's) and for the margin checks
+        distances = obstacle_distances(X[:, 0:3], scenario)
+        clearance = float(distances.min()) if n else obstacle_clearance(X[:, 0:3], scenario)
         lo, hi = np.array(scenario.lower), np.array(scenario.upper)
         inside = bool(np.all((X[:, 0:3] >= lo) & (X[:, 0:3] <= hi)))
         name = scenario.name

@@ -1,6 +1,8 @@
 """One budget for everyone: the NLP's work in equivalent evaluations, and every
 planner stops within its evaluation budget."""
 
+import math
+
 import numpy as np
 import pytest
 from pymoo.optimize import minimize
@@ -64,17 +66,18 @@ def test_hybrid_counts_the_polish_work_within_the_budget(budget, hessian):
     work = sum(r.work for r in algo.data["polish"])
     assert algo.data["polish_work"] == work
     assert algo.evaluator.n_eval <= budget
-    # the swarm had half the budget; the polish's NLP work is in the count
-    assert algo.inner.termination.n_max_evals == budget - budget // 2
-    assert algo.data["global_evals"] <= budget // 2
+    # the swarm had a quarter of the budget (polish_share 0.75); the polish's NLP work counts
+    assert algo.polish_share == 0.75
+    assert algo.inner.termination.n_max_evals == budget - math.ceil(0.75 * budget)
+    assert algo.data["global_evals"] <= budget // 4
     assert algo.evaluator.n_eval == (
         algo.data["global_evals"] + algo.data["ranking_evals"] + work + 1
     )
     hessians = sum(r.nlp_calls["n_call_nlp_hess_l"] for r in algo.data["polish"])
     assert (hessians > 0) == (hessian == "exact")
     if budget == 3000 and hessian == "exact":
-        # 1,500 cannot give every start 6 IPOPT iterations a round at 15 + 1 + 120 + 3 a
-        # Hessian iteration: the best one only
+        # 2,250 cannot give every start 6 IPOPT iterations at 15 + 1 + 120 + 3 a Hessian
+        # iteration (and leave as much for the refinement): the best one only
         assert len(algo.data["candidates"]) == 1
     elif budget == 3000:  # without Hessians an iteration costs 19: more starts fit
         assert len(algo.data["candidates"]) > 1

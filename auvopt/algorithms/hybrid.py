@@ -11,9 +11,10 @@ polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
 ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, and on
 ``line_starts`` deterministic starts near the straight
-line (:func:`line_starts`) — a cheap first pass (IPOPT tolerance :data:`FIRST_PASS_TOL`) — then
-refines the best of these by the exact §4 evaluation (tolerance :data:`REFINE_TOL`) and
-returns it.  The polish is deterministic, so a run is reproducible from its seed.
+line (:func:`line_starts`) — a cheap first pass (one NLP solve each, IPOPT tolerance
+:data:`FIRST_PASS_TOL`) — then refines the best of these by the exact §4 evaluation (tolerance
+:data:`REFINE_TOL`, ``polish_rounds`` re-linearisations) and returns it.  The polish is
+deterministic, so a run is reproducible from its seed.
 """
 
 from __future__ import annotations
@@ -44,14 +45,20 @@ FIRST_PASS_TOL = 1e-6
 REFINE_TOL = 1e-8
 """IPOPT tolerance of the refinement of the best first-pass result."""
 FIRST_PASS_MAX_ITER = 25
-"""IPOPT iteration limit per round of a first-pass polish call (a budget may lower it): enough
-to tell the starts' passages apart.  Measured with L-BFGS at 40,000 evaluations, seeds 1-3,
-limits 25/50 against 100/100 (first pass/refinement): mean fitness within 0.02 % on space1,
-forest, survey and wall, 0.24 % higher on narrow; the polish stage about half as long."""
+"""IPOPT iteration limit of a first-pass polish call (a budget may lower it): enough to tell the
+starts' passages apart.  Measured with L-BFGS at 40,000 evaluations, seeds 1-3, limits 25/50
+against 100/100 (first pass/refinement): mean fitness within 0.02 % on space1, forest, survey
+and wall, 0.24 % higher on narrow; the polish stage about half as long."""
+FIRST_PASS_ROUNDS = 1
+"""NLP solves of a first-pass polish call: one, the box planes and sphere slots chosen from the
+start.  Every further round restarts IPOPT (its barrier and its L-BFGS memory) to gain what the
+refinement of the winner gains anyway.  Measured at 40,000 evaluations, 8 seeds, every shipped
+scene, one round against three (with ``polish_share`` 0.75 and a two-round refinement): mean
+fitness within 0.01 % on every scene (narrow 0.05 % lower), the first pass a third as long."""
 REFINE_MAX_ITER = 50
 """IPOPT iteration limit per round of the refinement (a budget may lower it)."""
 MIN_POLISH_ITERATIONS = 6
-"""IPOPT iterations per round a polish call should get at least; a small budget polishes fewer
+"""IPOPT iterations a first-pass polish call should get at least; a small budget polishes fewer
 starts (the best by exact evaluation) rather than starving all of them."""
 
 ITERATION_COST = 3
@@ -83,12 +90,16 @@ class Hybrid(Algorithm):
         How many deterministic starts near the straight line are polished too (default 2; see
         :func:`line_starts`).
     polish_rounds
-        ``rounds`` of each :func:`~auvopt.planning.polish.polish` call (default 3).
+        ``rounds`` of the refinement's :func:`~auvopt.planning.polish.polish` call (default 2;
+        a first-pass call makes :data:`FIRST_PASS_ROUNDS`).
     **kwargs
         Only pymoo ``Algorithm`` keywords (``termination``, ``seed``, ``verbose``, ...).
 
     polish_share
-        Share of an ``n_evals`` budget kept for the polish stage (default 0.5).
+        Share of an ``n_evals`` budget kept for the polish stage (default 0.75: with roadmap
+        routes among its starts the polish, not the swarm, finds the best path on every
+        shipped scene; measured at 40,000 evaluations, 8 seeds, against 0.5: mean fitness
+        within 0.01 % on every scene, the swarm stage half as long).
     roadmap
         The roadmap stage: ``True`` (default settings), a
         :class:`~auvopt.planning.roadmap.RoadmapSettings`, or ``False`` (off: the swarm starts
@@ -103,13 +114,13 @@ class Hybrid(Algorithm):
     Budget, in equivalent evaluations (exact ones plus the NLP's, :mod:`auvopt.planning.effort`):
     with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``
     evaluations, ``polish_budget(E) = max(ceil(polish_share * E), exact_cap)`` with
-    ``exact_cap = (n_polish + route_starts + line_starts + 1) * polish_eval_cap(polish_rounds) +
-    routes + 1`` (``routes``: the converted roadmap routes, ranked by one exact evaluation each;
-    the roadmap's own validity checks are geometry, not evaluations, and count in wall time), and
-    the
-    polish stage at most the rest: each polish call (the swarm's bests, then the line starts,
-    then the refinement) gets an IPOPT iteration limit that fits an equal share of the work left
-    (:data:`ITERATION_COST` per iteration); a call whose work would still overrun is discarded
+    ``exact_cap = (n_polish + route_starts + line_starts) * polish_eval_cap(FIRST_PASS_ROUNDS) +
+    polish_eval_cap(polish_rounds) + routes + 1`` (``routes``: the converted roadmap routes,
+    ranked by one exact evaluation each; the roadmap's own validity checks are geometry, not
+    evaluations, and count in wall time), and the polish stage at most the rest: each polish
+    call (the swarm's bests, the routes, the line starts, then the refinement) gets an IPOPT
+    iteration limit that fits an equal share of the work left (:data:`ITERATION_COST` per
+    iteration); a call whose work would still overrun is discarded
     (its result unused, as if the run had stopped before it) and retried with half the
     iteration limit, down to none, when the stage ends; so the run never exceeds E.  With any
     other termination the global stage gets that termination and the
@@ -129,8 +140,8 @@ class Hybrid(Algorithm):
         pop_size: int | None = None,
         n_polish: int = 1,
         line_starts: int = 2,
-        polish_rounds: int = 3,
-        polish_share: float = 0.5,
+        polish_rounds: int = 2,
+        polish_share: float = 0.75,
         roadmap: RoadmapSettings | bool = True,
         route_starts: int = 2,
         polish_hessian: str = "limited-memory",
@@ -201,9 +212,14 @@ class Hybrid(Algorithm):
         """Work kept for the polish stage of an ``n_evals`` budget (equivalent evaluations);
         without ``n_evals``, the most exact evaluations it can use (final re-evaluation
         included)."""
-        n_calls = self.n_polish + self.route_starts + self.line_starts + 1
+        n_first = self.n_polish + self.route_starts + self.line_starts
         n_routes = 0 if self.roadmap is None else self.roadmap.routes
-        exact = n_calls * polish_eval_cap(self.polish_rounds) + n_routes + 1
+        exact = (
+            n_first * polish_eval_cap(FIRST_PASS_ROUNDS)
+            + polish_eval_cap(self.polish_rounds)
+            + n_routes
+            + 1
+        )
         return exact if n_evals is None else max(math.ceil(self.polish_share * n_evals), exact)
 
     def _setup(self, problem, **kwargs):
@@ -306,7 +322,9 @@ class Hybrid(Algorithm):
         )
         results = []
         for i, x in enumerate(starts):
-            r = self._budgeted_polish(x, FIRST_PASS_TOL, FIRST_PASS_MAX_ITER, len(starts) - i + 1)
+            r = self._budgeted_polish(
+                x, FIRST_PASS_TOL, FIRST_PASS_ROUNDS, FIRST_PASS_MAX_ITER, len(starts) - i + 1
+            )
             if r is None:
                 break
             results.append(r)
@@ -314,7 +332,9 @@ class Hybrid(Algorithm):
             F = np.array([r.report.F for r in results])
             V = np.array([r.report.V for r in results])
             best = results[int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))]
-            refined = self._budgeted_polish(best.x, REFINE_TOL, REFINE_MAX_ITER, 1)
+            refined = self._budgeted_polish(
+                best.x, REFINE_TOL, self.polish_rounds, REFINE_MAX_ITER, 1
+            )
             if refined is not None:
                 results.append(refined)
             final_x = (refined or best).x
@@ -352,7 +372,7 @@ class Hybrid(Algorithm):
         each (Deb's rules; counted) and only the best that fit are kept (at least one)."""
         if self.n_max_evals is None or len(starts) <= 1:
             return starts
-        per_call = MIN_POLISH_ITERATIONS * self.polish_rounds * self._iteration_work()
+        per_call = MIN_POLISH_ITERATIONS * FIRST_PASS_ROUNDS * self._iteration_work()
         left = self.n_max_evals - self.evaluator.n_eval - len(starts)
         k = max(1, min(len(starts), left // per_call - 1))  # - 1: the refinement
         if k == len(starts):
@@ -364,21 +384,21 @@ class Hybrid(Algorithm):
         order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])), kind="stable")
         return starts[order[:k]]
 
-    def _budgeted_polish(self, x, tol, max_iter, calls_left):
-        """Polish ``x`` with at most ``max_iter`` IPOPT iterations a round, within an equal share
-        of the work left among ``calls_left`` calls (counted in ``evaluator.n_eval``); None if it
-        does not fit."""
-        exact = polish_eval_cap(self.polish_rounds) + 1  # + the final re-evaluation
+    def _budgeted_polish(self, x, tol, rounds, max_iter, calls_left):
+        """Polish ``x`` in ``rounds`` NLP solves of at most ``max_iter`` IPOPT iterations each,
+        within an equal share of the work left among ``calls_left`` calls (counted in
+        ``evaluator.n_eval``); None if it does not fit."""
+        exact = polish_eval_cap(rounds) + 1  # + the final re-evaluation
         if self.n_max_evals is not None:
             left = (self.n_max_evals - self.evaluator.n_eval) // calls_left - exact
-            max_iter = min(max_iter, left // (self.polish_rounds * self._iteration_work()))
+            max_iter = min(max_iter, left // (rounds * self._iteration_work()))
             if max_iter < 1:
                 return None
         while True:
             r = polish(
                 self.problem,
                 x,
-                rounds=self.polish_rounds,
+                rounds=rounds,
                 tol=tol,
                 max_iter=int(max_iter),
                 hessian=self.polish_hessian,

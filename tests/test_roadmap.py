@@ -122,6 +122,30 @@ def test_segments_free_matches_dense_sampling(wall):
     assert np.all(free[dense < -0.5])
 
 
+@pytest.mark.parametrize(
+    "scene, broadphase", [("survey", "auto"), ("space1", "auto"), ("forest", "grid")]
+)
+def test_the_motion_callback_answers_as_segments_free(scene, broadphase):
+    """OMPL's per-motion check (one segment at a time, blocking spheres merged into the
+    scene's) gives segments_free's answer on segments that cross obstacles, the seabed, the
+    blockers and the space's faces."""
+    from auvopt.planning.roadmap import _MotionCheck
+
+    problem = AUVPathProblem(scene, broadphase=broadphase)
+    rng = np.random.default_rng(3)
+    lo, hi = problem.scenario.lower_array, problem.scenario.upper_array
+    pad = 0.05 * (hi - lo)
+    A, B = rng.uniform(lo - pad, hi + pad, (400, 3)), rng.uniform(lo - pad, hi + pad, (400, 3))
+    B[:100] = A[:100] + rng.normal(0.0, 0.02 * problem.L_SE, (100, 3))  # short motions
+    extra = (rng.uniform(lo, hi, (3, 3)), np.full(3, 0.1 * problem.L_SE))
+    for blockers in (None, extra):
+        check = _MotionCheck(problem, blockers)
+        got = np.array([check(tuple(a), tuple(b)) for a, b in zip(A, B, strict=True)])
+        want = segments_free(problem, A, B, blockers)
+        assert np.array_equal(got, want)
+        assert 0 < want.sum() < len(want)  # both answers occur
+
+
 def test_sealed_goal_gives_no_route_within_bounded_time():
     problem = AUVPathProblem(Scenario.from_toml(SEALED, "sealed.toml"))
     assert find_routes(problem, RoadmapSettings(time_limit=0.5)) == []

@@ -149,6 +149,51 @@ def segments_free(problem, A, B, extra=None) -> np.ndarray:
     return free
 
 
+class _MotionCheck:
+    """:func:`segments_free` for one segment at a time, OMPL's per-motion callback.
+
+    The same exact answer with the per-call overhead cut: the segment is written into one
+    preallocated path, the space's bounds are compared as floats, and without a broad phase the
+    ``extra`` spheres join the scene's in one kernel call (every inside length is >= 0, so their
+    sum is 0 exactly when each is)."""
+
+    def __init__(self, problem, extra):
+        self.problem = problem
+        self.lo = tuple(float(v) for v in problem.scenario.lower_array)
+        self.hi = tuple(float(v) for v in problem.scenario.upper_array)
+        self.W = np.zeros((1, 3, 3))  # A, B, B: a zero-length second segment adds exactly 0
+        centres, radii = problem._spheres
+        self.extra = None
+        if extra is not None and len(extra[1]):
+            if problem.grid is None:
+                centres = np.concatenate([centres, extra[0]])
+                radii = np.concatenate([radii, extra[1]])
+            else:
+                self.extra = (extra[0], extra[1], np.empty((0, 3)), np.empty((0, 3)))
+        self.obstacles = (centres, radii, *problem._boxes)
+
+    def __call__(self, a, b) -> bool:
+        lo, hi = self.lo, self.hi
+        for d in range(3):
+            if not (lo[d] <= a[d] <= hi[d] and lo[d] <= b[d] <= hi[d]):
+                return False
+        W = self.W
+        W[0, 0] = a
+        W[0, 1] = b
+        W[0, 2] = b
+        grid = self.problem.grid
+        if grid is None:
+            inside = kernel.evaluate_paths(W, *self.obstacles, 1.0, 1.0)[0, 2]
+        else:
+            inside = grid.path_inside_length(W[:, :2])[0]
+            if self.extra is not None:
+                inside += kernel.evaluate_paths(W, *self.extra, 1.0, 1.0)[0, 2]
+        if inside > 0.0:
+            return False
+        hz = self.problem._hazards
+        return hz is None or bool(hazards.hazard_lengths(W[0, 0], W[0, 1], *hz).sum() <= 0.0)
+
+
 # --- OMPL --------------------------------------------------------------------------------------
 def _ompl():
     try:
@@ -176,13 +221,15 @@ def _plan_once(problem, extra, settings: RoadmapSettings, seed: int) -> np.ndarr
     def point(s):
         return np.array([s[0], s[1], s[2]])
 
+    free = _MotionCheck(problem, extra)
+
     def valid(s) -> bool:
-        p = point(s)[None]
-        return bool(segments_free(problem, p, p + 1e-9, extra)[0])
+        p = (s[0], s[1], s[2])
+        return free(p, (p[0] + 1e-9, p[1] + 1e-9, p[2] + 1e-9))
 
     class ExactMotions(ob.MotionValidator):
         def checkMotion(self, s1, s2, *rest):  # noqa: N802 - OMPL's virtual method
-            return bool(segments_free(problem, point(s1)[None], point(s2)[None], extra)[0])
+            return free((s1[0], s1[1], s1[2]), (s2[0], s2[1], s2[2]))
 
     setup.setStateValidityChecker(valid)
     motions = ExactMotions(si)

@@ -54,7 +54,7 @@ FIRST_PASS_ROUNDS = 1
 start.  Every further round restarts IPOPT (its barrier and its L-BFGS memory) to gain what the
 refinement of the winner gains anyway.  Measured at 40,000 evaluations, 8 seeds, every shipped
 scene, one round against three (with ``polish_share`` 0.75 and a two-round refinement): mean
-fitness within 0.01 % on every scene (narrow 0.05 % lower), the first pass a third as long."""
+fitness within 0.01 % on every scene (narrow 0.07 % lower), the first pass a third as long."""
 REFINE_MAX_ITER = 50
 """IPOPT iteration limit per round of the refinement (a budget may lower it)."""
 MIN_POLISH_ITERATIONS = 6

@@ -477,7 +477,7 @@ def _add_param_waypoints(p, prefixed: bool):
 
 def build_parser() -> argparse.ArgumentParser:
     from auvopt import __version__
-    from auvopt.experiments.registry import ALGORITHMS, COMPARE_ALGORITHMS, DEFAULT_ALGORITHM
+    from auvopt.experiments.names import ALGORITHM_NAMES, COMPARE_ALGORITHMS, DEFAULT_ALGORITHM
 
     ap = _Parser(prog="auvopt", description="3D AUV path planning (pymoo) + CasADi tracking")
     ap.add_argument("--version", action="version", version=f"auvopt {__version__}")
@@ -488,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--algorithm",
         default=DEFAULT_ALGORITHM,
-        choices=list(ALGORITHMS),
+        choices=list(ALGORITHM_NAMES),
         help=f"planner (default {DEFAULT_ALGORITHM})",
     )
     _add_budget(p, default_evals=PLAN_EVALS)
@@ -567,7 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("study", help="a parameter study on dask.distributed (one CSV row per run)")
     p.add_argument("scenario", nargs="+", help="scenario file(s) or shipped name(s)")
-    p.add_argument("--algorithm", required=True, choices=list(ALGORITHMS), help="planner")
+    p.add_argument("--algorithm", required=True, choices=list(ALGORITHM_NAMES), help="planner")
     p.add_argument(
         "--grid",
         action="append",

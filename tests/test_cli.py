@@ -71,6 +71,34 @@ def test_version_and_help():
     assert r.returncode == 0 and "plan" in r.stdout and "compare" in r.stdout
 
 
+def test_names_are_the_registry_s():
+    from auvopt.experiments import names, registry
+
+    assert names.ALGORITHM_NAMES == tuple(registry.ALGORITHMS)
+    assert set(names.COMPARE_ALGORITHMS) <= set(registry.ALGORITHMS)
+    assert names.DEFAULT_ALGORITHM in registry.ALGORITHMS
+
+
+def test_track_does_not_import_the_planners():
+    """``auvopt track``'s parser and command modules leave pymoo, OMPL and the registry out."""
+    code = (
+        "import sys\n"
+        "from auvopt.cli import build_parser\n"
+        "args = build_parser().parse_args(['track', 'plan.json'])\n"
+        "assert args.func.__name__ == 'cmd_track'\n"
+        "from auvopt.experiments import figures, output, trajectory\n"
+        "import auvopt.sim\n"
+        "heavy = ('pymoo', 'ompl', 'auvopt.experiments.registry', 'auvopt.algorithms',\n"
+        "         'distributed')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"
+    r = auvopt("plan", "--help")
+    assert r.returncode == 0 and "ompl-bitstar" in r.stdout and "mopso" in r.stdout
+
+
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
     out = tmp_path_factory.mktemp("plan")

@@ -19,6 +19,13 @@ from pymoo.core.algorithm import Algorithm
 from auvopt.algorithms import MOPSO, PSO, SPSO2011, Hybrid, ImprovedSPSO
 from auvopt.algorithms.ompl_planner import OMPLBITstar, OMPLInformedRRTstar, OMPLRRTConnect
 from auvopt.experiments.ablations import LinePolish
+from auvopt.experiments.names import (
+    ABLATIONS,
+    COMPARE_ALGORITHMS,
+    DEFAULT_ALGORITHM,
+    OMPL_ALGORITHMS,
+    PAPER_ALGORITHMS,
+)
 
 __all__ = [
     "ABLATIONS",
@@ -94,36 +101,6 @@ DEFAULTS = {
 
 ALGORITHM_DEFAULTS = DEFAULTS
 """:data:`DEFAULTS` under the name ``import auvopt`` exports (``auvopt.ALGORITHM_DEFAULTS``)."""
-
-ABLATIONS = {
-    "line+polish (no swarm)": "line-polish",
-    "swarm only": "improved-spso",
-    "swarm+polish": "hybrid",
-    "roadmap only": "ompl-rrtconnect",
-}
-"""Ablation rows of Hybrid: label -> registry name (``roadmap only``: one OMPL RRT-Connect route,
-shortened and converted, no swarm, no polish)."""
-
-DEFAULT_ALGORITHM = "hybrid"
-"""The best planner the project has: OMPL roadmap routes, ImprovedSPSO started on them, then a
-CasADi/IPOPT polish (:class:`auvopt.algorithms.Hybrid`)."""
-
-PAPER_ALGORITHMS = ("pso", "spso2011", "improved-spso", "pymoo-pso", "ga", "de", "cmaes")
-"""The paper's three swarms and pymoo's baselines."""
-
-OMPL_ALGORITHMS = ("ompl-rrtconnect", "ompl-bitstar", "ompl-informed-rrtstar")
-"""OMPL's planners as peers (:mod:`auvopt.algorithms.ompl_planner`)."""
-
-COMPARE_ALGORITHMS = (
-    "hybrid",
-    *PAPER_ALGORITHMS,
-    "improved-spso-paper",
-    *OMPL_ALGORITHMS,
-    *(n for n in ABLATIONS.values() if n not in ("hybrid", *PAPER_ALGORITHMS, *OMPL_ALGORITHMS)),
-)
-"""What ``auvopt compare`` runs by default: the paper's set, ImprovedSPSO with the paper's own
-(§5) settings beside the re-tuned one, OMPL's planners, auvopt's default planner and the
-ablation rows."""
 
 _PYMOO_KEYS = {"pop_size"}
 _SIGNATURE = {"improved-spso-paper": ImprovedSPSO}

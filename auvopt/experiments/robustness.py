@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from auvopt.experiments.study import SYNC, _check_scheduler, _ClientFor
+from auvopt.experiments.cluster import SYNC, ClientFor, check_scheduler
 from auvopt.sim.noise import SensorNoise
 from auvopt.sim.settings import TrackingSettings
 from auvopt.sim.simulate import initial_state
@@ -322,7 +322,7 @@ def robustness(
     options = options if options is not None else RobustnessOptions()
     if not isinstance(options, RobustnessOptions):
         raise RobustnessError(f"options must be RobustnessOptions, got {type(options).__name__}")
-    _check_scheduler(scheduler)
+    check_scheduler(scheduler)
     settings = settings if settings is not None else TrackingSettings()
     settings = replace(settings, guidance=options.guidance)
     W = _check_waypoints(waypoints)
@@ -369,7 +369,7 @@ def _execute(shared, tasks, scheduler, n_workers, retries, progress, total, on_b
             quiet = {"distributed.worker.profile.enabled": False} if own else {}
             with (
                 dask.config.set(quiet),
-                _ClientFor(scheduler, 1 if own else n_workers, processes=not own) as client,
+                ClientFor(scheduler, 1 if own else n_workers, processes=not own) as client,
             ):
                 # the compiled kernel (~260 kB) goes to every worker once, not with every task
                 common = client.scatter(shared, broadcast=True, hash=False)

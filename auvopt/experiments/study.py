@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auvopt.experiments.cluster import SYNC, ClientFor, check_scheduler
 from auvopt.experiments.registry import algorithm_keywords, make_algorithm
 from auvopt.experiments.runner import Budget, plan
 from auvopt.planning.scenario import Scenario, load_scenario
@@ -61,9 +62,6 @@ RESULT_COLUMNS = (
     "V",
 )
 """The columns after ``scenario, algorithm, <parameters>``; ``max_evals`` is the budget."""
-
-SYNC = "sync"
-"""``scheduler=SYNC`` runs every task in this process, one after the other (no dask)."""
 
 
 class StudyFailedError(RuntimeError):
@@ -388,7 +386,7 @@ def study(
             raise ValueError(f"{name} = {v!r}: must be an integer >= {low}")
     for s in settings:
         _check_setting(s, pop_size)
-    _check_scheduler(scheduler)
+    check_scheduler(scheduler)
 
     params: list[str] = []
     for s in settings:
@@ -437,17 +435,6 @@ def study(
     )
 
 
-def _check_scheduler(scheduler) -> None:
-    if scheduler is None or isinstance(scheduler, str):
-        return
-    from distributed import Client
-
-    if not isinstance(scheduler, Client):
-        raise ValueError(
-            f"scheduler = {scheduler!r}: expected None, 'sync', an address or a Client"
-        )
-
-
 def _execute(todo, writer, columns, key_columns, scheduler, n_workers, retries, progress, on_row):
     """Run the tasks, writing each row as its run finishes; raise once at the end on failures."""
     from tqdm import tqdm
@@ -490,7 +477,7 @@ def _run_on_dask(todo, scheduler, n_workers, retries, record, failed):
     """Submit every task, then record each result as it arrives (in any order)."""
     from distributed import as_completed
 
-    with _ClientFor(scheduler, n_workers) as client:
+    with ClientFor(scheduler, n_workers) as client:
         futures = {
             client.submit(run_task, task, pure=False, retries=retries): key for key, task in todo
         }
@@ -501,38 +488,3 @@ def _run_on_dask(todo, scheduler, n_workers, retries, record, failed):
                 failed(futures[fut], exc)
             else:
                 record(futures[fut], values)
-
-
-class _ClientFor:
-    """Context manager: a ``distributed.Client`` for ``scheduler`` (see :func:`study`).
-
-    ``processes=False``: the LocalCluster's workers are threads of this process (no start-up of
-    worker processes)."""
-
-    def __init__(self, scheduler, n_workers, processes: bool = True):
-        self.scheduler, self.n_workers, self.processes = scheduler, n_workers, processes
-        self._own: list = []
-
-    def __enter__(self):
-        from distributed import Client, LocalCluster
-
-        if isinstance(self.scheduler, Client):
-            return self.scheduler
-        if self.scheduler is None:
-            cluster = LocalCluster(
-                n_workers=self.n_workers,
-                threads_per_worker=1,
-                processes=self.processes,
-                dashboard_address=None,
-            )
-            self._own.append(cluster)
-            client = Client(cluster)
-        else:
-            client = Client(self.scheduler, timeout="10s")
-        self._own.insert(0, client)
-        return client
-
-    def __exit__(self, *exc):
-        for obj in self._own:
-            obj.close()
-        return False

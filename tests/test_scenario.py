@@ -229,3 +229,46 @@ def test_large_scenario_file_parsed_by_the_fast_parser_loads_equal(tmp_path):
     path.write_text(text + "[[obstacles\n")
     with pytest.raises(ScenarioError, match="not valid TOML"):
         load_scenario(path)
+
+
+def test_large_load_leaves_the_garbage_collector_as_it_was(tmp_path):
+    import gc
+
+    from auvopt.benchmarks.scenes import random_sphere_scene
+
+    text = random_sphere_scene(12_000, seed=5).to_toml()
+    path = tmp_path / "big.toml"
+    path.write_text(text + "[[obstacles\n")
+    assert gc.isenabled()
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(path)
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        path.write_text(text)
+        assert len(load_scenario(path).spheres) == 12_000
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+
+def test_obstacle_arrays_are_the_caller_s_and_not_pickled():
+    import pickle
+
+    sc = load_scenario("space2")
+    c, r = sc.sphere_arrays(inflated=False)
+    lo, hi = sc.box_arrays(inflated=True)
+    assert c.shape == (len(sc.spheres), 3) and lo.shape == (len(sc.boxes), 3)
+    assert np.array_equal(c, [s.center for s in sc.spheres])
+    assert np.array_equal(lo, np.array([b.lower for b in sc.boxes]) - sc.safety_margin)
+    c[:] = -1.0
+    r[:] = -1.0
+    lo[:] = -1.0
+    c2, r2 = sc.sphere_arrays(inflated=True)
+    assert np.array_equal(c2, [s.center for s in sc.spheres])
+    assert np.array_equal(r2, np.array([s.radius for s in sc.spheres]) + sc.safety_margin)
+    lo2 = sc.box_arrays(inflated=True)[0]
+    assert np.array_equal(lo2[0], np.array(sc.boxes[0].lower) - sc.safety_margin)
+    back = pickle.loads(pickle.dumps(sc))
+    assert "_obstacle_arrays" not in back.__dict__ and back == sc
+    assert np.array_equal(back.sphere_arrays()[1], r2)

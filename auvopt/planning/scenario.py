@@ -14,6 +14,9 @@ degrees in the file only where a key ends in ``_deg``.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import gc
 import itertools
 import math
 import tomllib
@@ -139,19 +142,38 @@ class Scenario:
     def goal_array(self) -> np.ndarray:
         return np.array(self.goal, dtype=float)
 
+    @functools.cached_property
+    def _obstacle_arrays(self) -> tuple[np.ndarray, ...]:
+        """Sphere centres and radii, box lower and upper corners (m, not inflated), built once
+        from the obstacle tuples (about 0.1 s at 100,000 obstacles) and kept read-only."""
+        arrays = (
+            np.array([s.center for s in self.spheres], dtype=float).reshape(-1, 3),
+            np.array([s.radius for s in self.spheres], dtype=float).reshape(-1),
+            np.array([b.lower for b in self.boxes], dtype=float).reshape(-1, 3),
+            np.array([b.upper for b in self.boxes], dtype=float).reshape(-1, 3),
+        )
+        for a in arrays:
+            a.setflags(write=False)
+        return arrays
+
+    def __getstate__(self) -> dict:
+        """Pickled without the cached obstacle arrays (rebuilt on first use)."""
+        state = dict(self.__dict__)
+        state.pop("_obstacle_arrays", None)
+        return state
+
     def sphere_arrays(self, inflated: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Centres ``(k, 3)`` and radii ``(k,)`` of the spheres, inflated by the margin or not."""
-        m = self.safety_margin if inflated else 0.0
-        c = np.array([s.center for s in self.spheres], dtype=float).reshape(-1, 3)
-        r = np.array([s.radius + m for s in self.spheres], dtype=float).reshape(-1)
-        return c, r
+        """Centres ``(k, 3)`` and radii ``(k,)`` of the spheres (m), inflated by the margin or not
+        (new arrays, the caller's to change)."""
+        c, r = self._obstacle_arrays[:2]
+        return c.copy(), r + (self.safety_margin if inflated else 0.0)
 
     def box_arrays(self, inflated: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Lower ``(m, 3)`` and upper ``(m, 3)`` corners of the boxes, inflated or not."""
+        """Lower ``(m, 3)`` and upper ``(m, 3)`` corners of the boxes (m), inflated or not (new
+        arrays)."""
         m = self.safety_margin if inflated else 0.0
-        lo = np.array([b.lower for b in self.boxes], dtype=float).reshape(-1, 3) - m
-        hi = np.array([b.upper for b in self.boxes], dtype=float).reshape(-1, 3) + m
-        return lo, hi
+        lo, hi = self._obstacle_arrays[2:]
+        return lo - m, hi + m
 
     @property
     def n_obstacles(self) -> int:
@@ -164,17 +186,34 @@ class Scenario:
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Scenario:
         """Parse and validate scenario TOML text (``source`` names it in error messages)."""
-        try:
-            data = _parse_toml(text)
-        except ValueError as exc:  # tomllib.TOMLDecodeError, rtoml.TomlParsingError
-            raise ScenarioError(source, "<file>", "", f"not valid TOML ({exc})") from None
-        return _from_dict(data, source, text)
+        with _gc_paused(len(text) >= FAST_TOML_FROM):
+            try:
+                data = _parse_toml(text)
+            except ValueError as exc:  # tomllib.TOMLDecodeError, rtoml.TomlParsingError
+                raise ScenarioError(source, "<file>", "", f"not valid TOML ({exc})") from None
+            return _from_dict(data, source, text)
 
 
 # --- loading ---------------------------------------------------------------------------------
 FAST_TOML_FROM = 1 << 20
 """Texts of at least this many characters (about 10,000 obstacles) are parsed by ``rtoml``
 (compiled, about 7x faster than the standard library's ``tomllib``), smaller ones by ``tomllib``."""
+
+
+@contextlib.contextmanager
+def _gc_paused(pause: bool):
+    """Python's cyclic garbage collector off while a large file becomes tables, lists and
+    obstacles: none of them forms a reference cycle, but each of the collector's full passes
+    walks every object made so far, and building 100,000 obstacles set off enough of them to
+    cost about 1 s of the 2.5 s load (measured).  Back to its previous state afterwards."""
+    was = gc.isenabled()
+    if pause:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if pause and was:
+            gc.enable()
 
 
 def _parse_toml(text: str) -> dict:
@@ -336,8 +375,8 @@ def _fast_obstacles(obstacles: list) -> tuple[list, list] | None:
     L, H = np.array(lows, dtype=float).reshape(-1, 3), np.array(highs, dtype=float).reshape(-1, 3)
     if not all(np.isfinite(a).all() for a in (C, R, L, H)):
         return None
-    spheres = [Sphere(tuple(c), r) for c, r in zip(C.tolist(), R.tolist(), strict=True)]
-    boxes = [Box(tuple(lo), tuple(hi)) for lo, hi in zip(L.tolist(), H.tolist(), strict=True)]
+    spheres = list(map(Sphere, map(tuple, C.tolist()), R.tolist()))
+    boxes = list(map(Box, map(tuple, L.tolist()), map(tuple, H.tolist())))
     return spheres, boxes
 
 
@@ -428,10 +467,7 @@ def _validate_obstacles(s: Scenario) -> None:
     """Every obstacle at once (numpy); the first bad one is then named by the scalar checks."""
     src = s.source
     try:
-        c = np.array([sp.center for sp in s.spheres], dtype=float).reshape(-1, 3)
-        r = np.array([sp.radius for sp in s.spheres], dtype=float)
-        lo = np.array([b.lower for b in s.boxes], dtype=float).reshape(-1, 3)
-        hi = np.array([b.upper for b in s.boxes], dtype=float).reshape(-1, 3)
+        c, r, lo, hi = s._obstacle_arrays
         typed = all(_is_number(sp.radius) for sp in s.spheres)
         ok = typed and np.isfinite(c).all() and np.isfinite(r).all() and (r > 0).all()
         ok = ok and np.isfinite(lo).all() and np.isfinite(hi).all() and (lo < hi).all()

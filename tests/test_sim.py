@@ -320,6 +320,45 @@ def test_tracking_figures_written(tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
 
+def test_m4_keeps_every_column_s_extremes_and_draws_the_same_line():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from auvopt.experiments.figures import m4_indices
+
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1800.0, 40_000)
+    y = np.cumsum(rng.normal(size=t.size)) + 30 * np.sin(t / 50) + 50 * (rng.random(t.size) < 1e-3)
+    assert np.array_equal(m4_indices(t[:8000], y[:8000], columns=2000), np.arange(8000))
+    k = m4_indices(t, y, columns=1000)
+    assert len(k) <= 4000 and np.all(np.diff(k) > 0) and k[0] == 0 and k[-1] == t.size - 1
+    col = np.minimum((t / 1.8).astype(int), 999)  # independent: 1.8 s a column
+    kept = np.zeros(t.size, bool)
+    kept[k] = True
+    for c in range(0, 1000, 7):
+        inside = np.flatnonzero(col == c)
+        assert kept[inside[0]] and kept[inside[-1]]
+        assert y[inside][kept[inside]].min() == y[inside].min()
+        assert y[inside][kept[inside]].max() == y[inside].max()
+
+    def pixels(idx):  # an axes 1000 px wide, as the figures': about 3 M4 columns a pixel
+        fig = Figure(figsize=(10, 3), dpi=100)
+        FigureCanvasAgg(fig)
+        ax = fig.add_axes((0, 0, 1, 1))
+        ax.plot(t[idx], y[idx], lw=1.4)
+        ax.set_xlim(t[0], t[-1])
+        ax.set_ylim(y.min() - 1, y.max() + 1)
+        ax.set_axis_off()
+        fig.canvas.draw()
+        return np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(int)
+
+    full, fewer = pixels(np.arange(t.size)), pixels(m4_indices(t, y, columns=3000))
+    ink = (full.min(axis=-1) < 250) | (fewer.min(axis=-1) < 250)
+    diff = np.abs(full - fewer).max(axis=-1)
+    assert ink.sum() > 10_000 and (diff > 0).any()  # a line is drawn, a difference would show
+    assert (diff > 96).sum() < 0.02 * ink.sum()  # anti-aliasing at some joints, nothing more
+
+
 def test_falls_back_to_the_vm_without_a_compiler(monkeypatch):
     from auvopt.sim import integrator
 
@@ -328,3 +367,35 @@ def test_falls_back_to_the_vm_without_a_compiler(monkeypatch):
     assert r.backend == "vm" and r.verified
     with pytest.raises(RuntimeError, match="compiling"):
         simulate(TURN_PATH, chunk=334, backend="compiled")
+
+
+def test_large_scene_caption_clears_the_axes_and_views_share_one_ranking():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from auvopt.benchmarks.scenes import random_sphere_scene
+    from auvopt.experiments import scene
+    from auvopt.experiments.figures import projections_figure
+    from auvopt.experiments.plan_figures import paths_figure
+
+    sc = random_sphere_scene(1000)
+    W = np.linspace(sc.start_array, sc.goal_array, 6)
+    narrow = Figure(figsize=(6, 4), layout="constrained")
+    narrow.add_subplot().set_xlabel("x north (m)")
+    scene.add_lod_note(narrow, sc, width=40)  # four lines
+    figs = (paths_figure(sc, {"line": W}), projections_figure(simulate(W, sc), sc), narrow)
+    for fig in figs:
+        FigureCanvasAgg(fig).draw()
+        renderer = fig.canvas.get_renderer()
+        (caption,) = [t for t in fig.texts if t.get_text().startswith("1,000 obstacles")]
+        box = caption.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not box.overlaps(ax.get_tightbbox(renderer)), ax.get_title()
+    order = scene._rank(sc, W, False)
+    assert scene._rank(sc, W, False) is order  # the views of one figure: one ranking
+    assert scene._rank(sc, W[:3], False) is not order
+    again = scene._ranking(sc, W.reshape(-1, 3), False)
+    assert np.array_equal(order, again) and not order.flags.writeable
+    c, r = sc.sphere_arrays(inflated=False)
+    seg = np.linalg.norm(np.cross(c - W[0], W[-1] - W[0]), axis=1) / np.linalg.norm(W[-1] - W[0])
+    assert np.argmin(np.maximum(seg - r, 0) / r) in order[:5]  # W is the straight line

@@ -8,18 +8,24 @@ y east, z depth, drawn increasing downward.
 
 from __future__ import annotations
 
-import textwrap
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, lod_note, setup_axes_3d
+from auvopt.experiments.scene import (
+    add_lod_note,
+    draw_obstacles_2d,
+    draw_obstacles_3d,
+    setup_axes_3d,
+)
 
 __all__ = [
+    "TIME_COLUMNS",
     "controls_figure",
     "errors_figure",
     "heading_pitch_figure",
+    "m4_indices",
     "projections_figure",
     "save_tracking_figures",
     "tracking_figures",
@@ -29,6 +35,36 @@ __all__ = [
 PLANNED_STYLE = dict(color="tab:blue", ls="--", lw=1.4, marker="o", ms=4, label="planned path")
 ACTUAL_STYLE = dict(color="tab:red", lw=1.4, label="AUV trajectory")
 _AXIS = {0: "x north (m)", 1: "y east (m)", 2: "z depth (m)"}
+
+
+TIME_COLUMNS = 3000
+"""Time series longer than ``4 * TIME_COLUMNS`` samples are drawn through their M4 selection over
+this many equal time columns: about 2.6 a pixel column of the figures' 9 in axes at 130 dpi."""
+
+
+def m4_indices(t: np.ndarray, y: np.ndarray, columns: int = TIME_COLUMNS) -> np.ndarray:
+    """Sample indices that draw the line of all of ``(t, y)`` at up to ``columns`` pixel columns:
+    in each of ``columns`` equal intervals of ``t`` (increasing, s), its first, last, smallest and
+    largest sample (M4: U. Jugel et al., *M4: a visualization-oriented time series data
+    aggregation*, VLDB 2014).  Exact for lines without anti-aliasing; with it, at about 3 columns
+    a pixel, under 2 % of a noisy line's pixels change by more than 96/255 (tested).  Every index
+    when there are at most ``4 * columns`` samples."""
+    n = len(t)
+    if n <= 4 * columns:
+        return np.arange(n)
+    span = max(float(t[-1] - t[0]), 1e-300)
+    col = np.minimum(((t - t[0]) * (columns / span)).astype(np.int64), columns - 1)
+    first = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
+    last = np.r_[first[1:], n] - 1
+    order = np.lexsort((y, col))  # by column, then by value (NaN last)
+    return np.unique(np.concatenate([first, last, order[first], order[last]]))
+
+
+def _plot_series(ax, t, y, **style):
+    """``ax.plot(t, y)`` through :func:`m4_indices` (long flights: a few times fewer vertices for
+    Agg and for the legend's ``loc="best"`` search, the same line to the eye)."""
+    k = m4_indices(t, y)
+    return ax.plot(t[k], y[k], **style)
 
 
 def _status(report) -> str:
@@ -154,10 +190,8 @@ def trajectory_3d_figure(report, scenario=None) -> Figure:
 
 def _note(fig, scenario) -> None:
     """The level-of-detail caption of a large scene (:func:`auvopt.experiments.scene.lod_note`)."""
-    note = lod_note(scenario) if scenario is not None else ""
-    if note:
-        text = "\n".join(textwrap.wrap(note, 120))
-        fig.text(0.5, 0.002, text, ha="center", va="bottom", fontsize=8, style="italic")
+    if scenario is not None:
+        add_lod_note(fig, scenario)
 
 
 def projections_figure(report, scenario=None) -> Figure:
@@ -200,12 +234,16 @@ def heading_pitch_figure(report) -> Figure:
     ax_psi, ax_th = fig.subplots(2, 1, sharex=True)
     psi = report.psi
     psi_d = psi + np.arctan2(np.sin(report.psi_d - psi), np.cos(report.psi_d - psi))
-    ax_psi.plot(report.t, np.degrees(psi_d), color="tab:blue", ls="--", label="desired ψ_d")
-    ax_psi.plot(report.t, np.degrees(psi), color="tab:red", label="actual ψ")
+    _plot_series(
+        ax_psi, report.t, np.degrees(psi_d), color="tab:blue", ls="--", label="desired ψ_d"
+    )
+    _plot_series(ax_psi, report.t, np.degrees(psi), color="tab:red", label="actual ψ")
     ax_psi.set_ylabel("heading ψ (deg)")
     ax_psi.set_title("Heading: desired vs actual")
-    ax_th.plot(report.t, np.degrees(report.theta_d), color="tab:blue", ls="--", label="desired θ_d")
-    ax_th.plot(report.t, np.degrees(report.theta), color="tab:red", label="actual θ")
+    _plot_series(
+        ax_th, report.t, np.degrees(report.theta_d), color="tab:blue", ls="--", label="desired θ_d"
+    )
+    _plot_series(ax_th, report.t, np.degrees(report.theta), color="tab:red", label="actual θ")
     ax_th.set_ylabel("pitch θ (deg, nose up +)")
     ax_th.set_xlabel("time t (s)")
     ax_th.set_title("Pitch: desired vs actual")
@@ -220,16 +258,22 @@ def errors_figure(report) -> Figure:
     """Tracking errors over time: offsets from the polyline and path-frame errors y_e, z_e."""
     fig = Figure(figsize=(10, 6.5), layout="constrained")
     ax_off, ax_pf = fig.subplots(2, 1, sharex=True)
-    ax_off.plot(report.t, report.cross_track, color="tab:red", label="cross-track (horizontal)")
-    ax_off.plot(report.t, report.vertical, color="tab:purple", label="vertical")
+    _plot_series(
+        ax_off, report.t, report.cross_track, color="tab:red", label="cross-track (horizontal)"
+    )
+    _plot_series(ax_off, report.t, report.vertical, color="tab:purple", label="vertical")
     ax_off.set_ylabel("offset from planned path (m)")
     ax_off.set_title(
         f"Deviation from the polyline — cross-track RMS {report.cross_track_rms:.2f} m "
         f"(max {report.cross_track_max:.2f}), vertical RMS {report.vertical_rms:.2f} m "
         f"(max {report.vertical_max:.2f})"
     )
-    ax_pf.plot(report.t, report.path_errors[:, 1], color="tab:orange", label="y_e (> 0: right)")
-    ax_pf.plot(report.t, report.path_errors[:, 2], color="tab:cyan", label="z_e (> 0: below)")
+    _plot_series(
+        ax_pf, report.t, report.path_errors[:, 1], color="tab:orange", label="y_e (> 0: right)"
+    )
+    _plot_series(
+        ax_pf, report.t, report.path_errors[:, 2], color="tab:cyan", label="z_e (> 0: below)"
+    )
     ax_pf.axhline(0.0, color="k", lw=0.6)
     ax_pf.set_ylabel("path-frame error (m)")
     ax_pf.set_xlabel("time t (s)")
@@ -252,7 +296,7 @@ def controls_figure(report) -> Figure:
         ("τ_r (N·m)", s["tau_r_max"], "yaw moment"),
     )
     for i, (ax, (label, lim, what)) in enumerate(zip(axes, rows, strict=True)):
-        ax.plot(report.t, report.taus[:, i], color="tab:green", label=f"applied {what}")
+        _plot_series(ax, report.t, report.taus[:, i], color="tab:green", label=f"applied {what}")
         peak = float(np.abs(report.taus[:, i]).max())
         top = 1.15 * max(min(lim, 4.0 * peak), peak, 1e-6)
         off = " (off scale)" if lim > top else ""

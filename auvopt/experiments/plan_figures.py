@@ -8,7 +8,12 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvopt.experiments.scene import draw_obstacles_2d, draw_obstacles_3d, lod_note, setup_axes_3d
+from auvopt.experiments.scene import (
+    add_lod_note,
+    draw_obstacles_2d,
+    draw_obstacles_3d,
+    setup_axes_3d,
+)
 
 __all__ = ["convergence_figure", "paths_figure"]
 
@@ -55,9 +60,7 @@ def paths_figure(
     axes2[1].set_title("side view (xz), depth down")
     ax3.legend(loc="upper left", fontsize=8)
     fig.suptitle(title or f"Planned paths — {scenario.name} (obstacles: grey/brown; light: margin)")
-    note = lod_note(scenario)
-    if note:
-        fig.text(0.5, 0.002, note, ha="center", va="bottom", fontsize=8, style="italic")
+    add_lod_note(fig, scenario, width=200)
     return fig
 
 

@@ -5,6 +5,9 @@ Shared by the planning and the tracking figures so that every 3D view looks the 
 
 from __future__ import annotations
 
+import textwrap
+import weakref
+
 import numpy as np
 from matplotlib import colors as mpl_colors
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -14,6 +17,7 @@ from auvopt.planning.scenario import Scenario
 __all__ = [
     "MAX_SURFACES_3D",
     "SMALL_SCENE",
+    "add_lod_note",
     "draw_obstacles_2d",
     "draw_obstacles_3d",
     "draw_seabed_2d",
@@ -66,15 +70,32 @@ def draw_seabed_2d(ax, scenario: Scenario):
     ax.clabel(cs, fontsize=7, fmt="%.0f m")
 
 
+_LAST_RANK: list = []
+"""``[(weak reference to the scenario, inflated, focus bytes), order]`` of the last
+:func:`_rank`: a figure draws its 3D and 2D views of one scene with one ranking (0.1-0.2 s a
+ranking at 100,000 obstacles)."""
+
+
 def _rank(scenario: Scenario, focus, inflated: bool) -> np.ndarray:
     """Obstacle indices (spheres, then boxes) best first: smallest distance to the ``focus``
-    polyline (or the start-goal line) relative to the obstacle's size."""
+    polyline (or the start-goal line) relative to the obstacle's size (a read-only array)."""
+    P = np.asarray(focus if focus is not None else [scenario.start, scenario.goal], dtype=float)
+    P = P.reshape(-1, 3)
+    if _LAST_RANK:
+        (ref, was_inflated, was_focus), order = _LAST_RANK
+        if ref() is scenario and was_inflated == inflated and was_focus == P.tobytes():
+            return order
+    order = _ranking(scenario, P, inflated)
+    order.setflags(write=False)
+    _LAST_RANK[:] = [(weakref.ref(scenario), inflated, P.tobytes()), order]
+    return order
+
+
+def _ranking(scenario: Scenario, P: np.ndarray, inflated: bool) -> np.ndarray:
     c, r = scenario.sphere_arrays(inflated=inflated)
     lo, hi = scenario.box_arrays(inflated=inflated)
     centres = np.concatenate([c, (lo + hi) / 2]).reshape(-1, 3)
     size = np.concatenate([r, np.linalg.norm(hi - lo, axis=1) / 2])
-    P = np.asarray(focus if focus is not None else [scenario.start, scenario.goal], dtype=float)
-    P = P.reshape(-1, 3)
     dist = np.full(len(centres), np.inf)
     for a, b in zip(P[:-1], P[1:], strict=True) if len(P) > 1 else [(P[0], P[0])]:
         d = b - a
@@ -95,6 +116,22 @@ def lod_note(scenario: Scenario) -> str:
         + (f" (an even subsample of {n - MAX_SURFACES_3D:,})" if dots < n - MAX_SURFACES_3D else "")
         + (f"; 2D views: the {MAX_2D:,} nearest the path" if n > MAX_2D else "; 2D views: all")
     )
+
+
+def add_lod_note(fig, scenario: Scenario, width: int = 120) -> None:
+    """Put :func:`lod_note` (wrapped at ``width`` characters) at the bottom of ``fig``; under a
+    constrained layout the axes make room for it (it would overprint the x labels)."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    note = lod_note(scenario)
+    if not note:
+        return
+    lines = textwrap.wrap(note, width)
+    fig.text(0.5, 0.002, "\n".join(lines), ha="center", va="bottom", fontsize=8, style="italic")
+    engine = fig.get_layout_engine()
+    if isinstance(engine, ConstrainedLayoutEngine):
+        bottom = (len(lines) * 8 * 1.3 + 4) / 72 / fig.get_figheight()  # 8 pt lines, in inches
+        engine.set(rect=(0.0, bottom, 1.0, 1.0 - bottom))
 
 
 def _sphere_quads(c, r, nu: int = 10, nv: int = 6) -> np.ndarray:

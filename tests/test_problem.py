@@ -1,5 +1,6 @@
 """The pymoo Problem (§3–4): hand-worked fitness, forms, kernel vs numpy reference."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -56,13 +57,11 @@ def test_hand_worked_collision_violation():
     )
     from auvopt import Box, Sphere
 
-    sc = Scenario(
-        **{
-            **sc.__dict__,
-            "toml_text": "",
-            "spheres": (Sphere((0, 0, 0), 4.0),),
-            "boxes": (Box((10, -1, -1), (12, 1, 1)),),
-        }
+    sc = dataclasses.replace(
+        sc,
+        toml_text="",
+        spheres=(Sphere((0, 0, 0), 4.0),),
+        boxes=(Box((10, -1, -1), (12, 1, 1)),),
     )
     p = AUVPathProblem(sc)
     r = p.report(np.array([0.0, 0, 0]))

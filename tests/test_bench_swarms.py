@@ -1,5 +1,7 @@
 """The constrained-suite benchmark section and the convergence study, on tiny budgets."""
 
+import json
+
 import numpy as np
 import pytest
 from pymoo.optimize import minimize
@@ -65,3 +67,14 @@ def test_convergence_study_is_consistent_with_its_curves():
     (t,) = [t for t in sc["tests"] if t["baseline"] == "spso2011"]
     assert 0.0 <= t["first_feasible_p"] <= 1.0 and 0.0 <= t["F100_p"] <= 1.0
     assert "### space1" in convergence.format_tables(res)
+
+
+def test_constrained_command_line_subset_and_json(tmp_path, capsys):
+    out = tmp_path / "constrained.json"
+    argv = ["--problems", "g6", "--planners", "spso2011 (general)", "--seeds", "1,2"]
+    assert constrained.main([*argv, "--n-evals", "400", "--json", str(out)]) == 0
+    assert "| spso2011 (general) |" in capsys.readouterr().out
+    res = json.loads(out.read_text(encoding="utf-8"))
+    assert res["seeds"] == [1, 2] and res["n_evals"] == 400 and list(res["problems"]) == ["g6"]
+    with pytest.raises(SystemExit):
+        constrained.main(["--planners", "nope"])

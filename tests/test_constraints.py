@@ -24,11 +24,14 @@ from auvopt.algorithms.common import (
 )
 from auvopt.algorithms.constraints import (
     ConstraintHandling,
+    difference_points,
     epsilon_better,
     epsilon_level,
     epsilon_rank,
     fly_back,
+    gradient_mutation_step,
     initial_epsilon,
+    jacobian,
 )
 from auvopt.algorithms.improved_spso import PRESETS, SPEC_DEFAULTS
 from auvopt.planning.problem import AUVPathProblem
@@ -271,6 +274,10 @@ def test_presets():
     assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
     with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):
         ImprovedSPSO.preset("paper")
+    # the gradient-based mutation: SPSO2011's general preset only
+    assert general["gradient_mutation"] == 0
+    assert SPSO2011.preset("general").parameters["gradient_mutation"] == 1
+    assert SPSO2011().parameters["gradient_mutation"] == 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -376,9 +383,80 @@ def test_boundary_and_perturb_best_validation(cls):
 def test_defaults_keep_the_clamp_and_no_perturbation(cls):
     # the switch to the old behaviour: the defaults are the code before the general presets
     p = cls().parameters
-    assert p["boundary"] == "clamp" and p["perturb_best"] == 0
+    assert p["boundary"] == "clamp" and p["perturb_best"] == 0 and p["gradient_mutation"] == 0
     a = minimize(get_problem("g9"), cls(), ("n_evals", 1000), seed=3)
     b = minimize(
         get_problem("g9"), cls(boundary="clamp", perturb_best=0), ("n_evals", 1000), seed=3
     )
     assert np.array_equal(a.X, b.X)
+
+
+# ---------------------------------------------------------------------------------------------
+# Gradient-based mutation (Takahama and Sakai 2006)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_difference_points_and_jacobian_of_linear_constraints_are_exact():
+    A = np.array([[2.0, -1.0, 0.5], [0.0, 3.0, -2.0]])
+    xl, xu = np.zeros(3), np.array([1.0, 10.0, 100.0])
+    x = np.array([0.3, 10.0, 40.0])  # x2 on its upper bound: a backward difference there
+    points, h = difference_points(x, xl, xu)
+    assert np.allclose(np.abs(h), 1e-6 * (xu - xl)) and h[1] < 0 < h[0]
+    assert np.all((points >= xl) & (points <= xu))
+    assert np.allclose(jacobian(points @ A.T, A @ x, h), A, atol=1e-6)
+
+
+def test_gradient_mutation_step_is_the_least_norm_newton_step():
+    A = np.array([[1.0, 1.0, 0.0], [-8.0, 0.0, 1.0]])
+    b = np.array([1.0, 0.0])
+    xl, xu = np.zeros(3), np.full(3, 10.0)
+    x = np.array([0.5, 0.8, 5.0])
+    G = A @ x - b  # both violated (0.3 and 1.0)
+    new = gradient_mutation_step(x, G, A, xl, xu)
+    # lands on both constraints' boundaries (linear: exact), with the least-norm step
+    assert np.allclose(A @ new - b, 0.0)
+    dx = new - x
+    assert np.allclose(dx, np.linalg.lstsq(A, -G, rcond=None)[0])
+    # only the violated constraints count; a feasible point is returned unchanged
+    G1 = np.array([0.3, -1.0])
+    new1 = gradient_mutation_step(x, G1, A, xl, xu)
+    assert np.isclose(A[0] @ new1 - b[0], 0.0) and np.allclose(new1 - x, -0.15 * A[0])
+    assert np.array_equal(gradient_mutation_step(x, -np.abs(G), A, xl, xu), x)
+    # clipped into the bounds
+    assert np.all(
+        gradient_mutation_step(np.array([0.0, 0.0, 10.0]), np.array([-1.0, 10.0]), A, xl, xu) >= 0.0
+    )
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_gradient_mutation_repairs_mutants_within_the_budget(cls):
+    rec = Recording(get_problem("g1"))
+    alg = cls(perturb_best=4, gradient_mutation=1, constraints="epsilon")
+    res = minimize(rec, alg, ("n_evals", 3000), seed=4)
+    n = sum(len(f) for f in rec.F)
+    # extra evaluations were made (D + 1 = 14 per repair), the budget is exceeded by less than
+    # one swarm's worth of evaluations (pymoo stops after the iteration that reaches it)
+    assert n == res.algorithm.evaluator.n_eval and 3000 <= n < 3000 + alg.pop_size
+    sizes = [len(f) for f in rec.F]
+    assert 13 in sizes and 1 in sizes  # the Jacobian's points and the repaired mutant
+    F, CV = np.concatenate(rec.F), np.concatenate(rec.CV)
+    assert res.CV[0] <= 0.0 and res.F[0] == F[CV <= 0.0].min()
+    # no effect without perturbation-slot mutants or without constraints
+    a = minimize(
+        get_problem("sphere", n_var=5),
+        cls(perturb_best=2, gradient_mutation=2),
+        ("n_evals", 600),
+        seed=1,
+    )
+    b = minimize(get_problem("sphere", n_var=5), cls(perturb_best=2), ("n_evals", 600), seed=1)
+    assert np.array_equal(a.X, b.X) and a.algorithm.evaluator.n_eval == 600
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_gradient_mutation_validation(cls):
+    with pytest.raises(ValueError, match=r"gradient_mutation \(2\) must not exceed perturb_best"):
+        cls(perturb_best=1, gradient_mutation=2)
+    with pytest.raises(ValueError, match="gradient_mutation must be an integer"):
+        cls(perturb_best=1, gradient_mutation=0.5)
+    with pytest.raises(ValueError, match="gradient_mutation must be >= 0"):
+        cls(gradient_mutation=-1)

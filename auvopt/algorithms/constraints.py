@@ -27,7 +27,9 @@ gradient-based mutation", IEEE CEC 2010, 1–9.  T. Takahama, S. Sakai, N. Iwane
 optimization by the ε constrained hybrid algorithm of particle swarm optimization and genetic
 algorithm", AI 2005, LNAI 3809, 389–400 (the ε comparison in a PSO).  S. He, E. Prempain,
 Q. H. Wu, "An improved particle swarm optimizer for mechanical design optimization problems",
-Engineering Optimization 36 (2004) 585–605 (the fly-back mechanism).
+Engineering Optimization 36 (2004) 585–605 (the fly-back mechanism).  The gradient-based
+mutation (:func:`gradient_mutation_step`) is that of Takahama and Sakai (CEC 2006): a Newton step
+``Δx = -∇C(x)⁺ C(x)`` on the violated constraints, the Jacobian by forward differences.
 """
 
 from __future__ import annotations
@@ -47,8 +49,11 @@ __all__ = [
     "epsilon_better",
     "epsilon_level",
     "epsilon_rank",
+    "difference_points",
     "fly_back",
+    "gradient_mutation_step",
     "initial_epsilon",
+    "jacobian",
 ]
 
 CONSTRAINT_MODES = ("deb", "epsilon")
@@ -172,6 +177,42 @@ def fly_back(X, V, X_prev, mask, velocity_factor):
         np.where(mask[:, None], X_prev, X),
         np.where(mask[:, None], velocity_factor * V, V),
     )
+
+
+def difference_points(x, xl, xu, rel=1e-6):
+    """The ``D`` points ``x + h_d e_d`` of a forward-difference Jacobian at ``x`` (problem space).
+
+    ``h_d = rel (xu_d - xl_d)``, negated where ``x_d + h_d`` would leave the upper bound (a
+    backward difference there).  Returns ``(points (D, D), h (D,))``.
+    """
+    x = np.asarray(x, dtype=float)
+    h = rel * (np.asarray(xu, dtype=float) - np.asarray(xl, dtype=float))
+    h = np.where(x + h <= xu, h, -h)
+    return x + np.diag(h), h
+
+
+def jacobian(G_points, G, h):
+    """Forward-difference Jacobian ``J[i, d] = (G_i(x + h_d e_d) - G_i(x)) / h_d``: ``G_points``
+    (D, n_constr) are the constraint values at :func:`difference_points`, ``G`` (n_constr,) at
+    ``x``.  Returns ``(n_constr, D)``."""
+    return (np.asarray(G_points, dtype=float) - np.asarray(G, dtype=float)).T / np.asarray(h)
+
+
+def gradient_mutation_step(x, G, J, xl, xu):
+    """One gradient-based mutation (Takahama and Sakai 2006): ``x - J_v⁺ G_v`` within the bounds.
+
+    ``G`` are the inequality constraint values at ``x`` (``G <= 0`` is feasible), ``J`` their
+    Jacobian (:func:`jacobian`); ``G_v``, ``J_v`` the violated ones (``G > 0``).  The step is the
+    least-norm solution of the linearised ``G_v(x + Δx) = 0`` (Moore–Penrose pseudo-inverse), so
+    the point moves onto the boundary of the violated constraints, along it where they are
+    fewer than the variables.  A point with no violated constraint is returned unchanged.
+    """
+    x, G, J = (np.asarray(a, dtype=float) for a in (x, G, J))
+    active = G > 0.0
+    if not active.any():
+        return x.copy()
+    dx = -np.linalg.pinv(J[active]) @ G[active]
+    return np.clip(x + dx, xl, xu)
 
 
 class Comparison:

@@ -31,7 +31,13 @@ from auvopt.algorithms.common import (
     update_counters,
 )
 from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
-from auvopt.algorithms.spso2011 import BOUNDARY_CHOICES, GENERAL, HYPERSPHERE_CHOICES, SPSOCore
+from auvopt.algorithms.spso2011 import (
+    BOUNDARY_CHOICES,
+    GENERAL,
+    HYPERSPHERE_CHOICES,
+    SPSOCore,
+    check_gradient_mutation,
+)
 
 __all__ = ["MUTATION_TRIGGERS", "PRESETS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
 
@@ -128,6 +134,7 @@ class ImprovedSPSOParams:
     constraints: ConstraintHandling = ConstraintHandling()
     boundary: str = "clamp"
     perturb_best: int = 0
+    gradient_mutation: int = 0
     preset: str = field(init=False)
     """Derived, for provenance: ``"auv"``, ``"general"`` or ``"spec"`` when every parameter but
     ``pop_size`` is that of :data:`PRESETS` / :data:`SPEC_DEFAULTS`, else ``"custom"``."""
@@ -168,6 +175,7 @@ class ImprovedSPSOParams:
                 put(name, check_real(name, getattr(self, name), low=0.0))
         check_choice("boundary", self.boundary, BOUNDARY_CHOICES)
         put("perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size))
+        put("gradient_mutation", check_gradient_mutation(self.gradient_mutation, self))
         put("preset", _preset_name(self))
 
 
@@ -221,6 +229,9 @@ class ImprovedSPSO(SPSOCore):
     boundary : ``"clamp"`` (default, §5) or ``"random"``, as in :class:`SPSO2011`.
     perturb_best : ``n``: the ``n`` worst particles are placed at polynomial mutants of the ``n``
         best personal bests each iteration (default 0, none), as in :class:`SPSO2011`.
+    gradient_mutation : ``n`` in ``[0, perturb_best]``: gradient-based mutation of the ``n``
+        least-violating infeasible mutants each iteration (default 0, none), as in
+        :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
@@ -258,6 +269,7 @@ class ImprovedSPSO(SPSOCore):
         constraints="deb",
         boundary="clamp",
         perturb_best=0,
+        gradient_mutation=0,
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -284,6 +296,7 @@ class ImprovedSPSO(SPSOCore):
             constraints,
             boundary,
             perturb_best,
+            gradient_mutation,
         )
         super().__init__(sampling=sampling, **kwargs)
 

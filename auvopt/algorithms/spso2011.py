@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pymoo.core.population import Population
+from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
 from auvopt.algorithms.base import (
     SwarmAlgorithm,
@@ -28,9 +30,16 @@ from auvopt.algorithms.common import (
     hypersphere_sample,
     polynomial_mutants,
     random_topology,
+    to_unit,
     velocity_from_sample,
 )
-from auvopt.algorithms.constraints import ConstraintHandling, constraint_handling
+from auvopt.algorithms.constraints import (
+    ConstraintHandling,
+    constraint_handling,
+    difference_points,
+    gradient_mutation_step,
+    jacobian,
+)
 
 __all__ = [
     "BOUNDARY_CHOICES",
@@ -57,11 +66,15 @@ comparison (default schedule, ``tau_c = 0.2``) and polynomial mutants of the 4 b
 bests in the places of the 4 worst particles; the clamp stays.  Chosen by measurement on pymoo's
 g-suite, seeds 1001 and up ([constraints guide](../guide/constraints.md))."""
 
-PRESETS = {"standard": {}, "general": GENERAL}
+PRESETS = {"standard": {}, "general": GENERAL | {"gradient_mutation": 1}}
 """Named parameter sets of :meth:`SPSO2011.preset` (keywords that differ from the defaults).
 
 ``"standard"``: Clerc's SPSO2011 of §5 with Deb's rules, the clamp and no perturbation (a bare
-``SPSO2011()``); ``"general"``: :data:`GENERAL`, for general constrained pymoo problems."""
+``SPSO2011()``); ``"general"``: :data:`GENERAL` and the gradient-based mutation of the least
+violating infeasible mutant each iteration (``gradient_mutation = 1``; Takahama and Sakai 2006),
+for general constrained pymoo problems.  ImprovedSPSO's general preset does not take the
+gradient-based mutation: on the tuning seeds it cost ImprovedSPSO precision on g9 and g10
+([constraints guide](../guide/constraints.md))."""
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,7 @@ class SPSO2011Params:
     constraints: ConstraintHandling = ConstraintHandling()
     boundary: str = "clamp"
     perturb_best: int = 0
+    gradient_mutation: int = 0
 
     def __post_init__(self):
         object.__setattr__(self, "constraints", constraint_handling(self.constraints))
@@ -88,6 +102,20 @@ class SPSO2011Params:
         object.__setattr__(
             self, "perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size)
         )
+        object.__setattr__(
+            self, "gradient_mutation", check_gradient_mutation(self.gradient_mutation, self)
+        )
+
+
+def check_gradient_mutation(value, params):
+    """``gradient_mutation`` as an int in ``[0, perturb_best]``, else ``ValueError``."""
+    value = check_int("gradient_mutation", value, 0)
+    if value > params.perturb_best:
+        raise ValueError(
+            f"gradient_mutation ({value}) must not exceed perturb_best ({params.perturb_best}): "
+            "it repairs mutants of the best"
+        )
+    return value
 
 
 class SPSOCore(SwarmAlgorithm):
@@ -101,6 +129,7 @@ class SPSOCore(SwarmAlgorithm):
 
     def _after_initialization(self):
         self._links = random_topology(self.pop_size, self.params.K, self.random_state)
+        self._mutant_slots = np.zeros(0, dtype=np.int64)
 
     def _move(self, w, c1, c2):
         L_idx = best_informants_by_rank(self._links, self._cmp.rank(self._PF, self._PCV))
@@ -118,7 +147,58 @@ class SPSOCore(SwarmAlgorithm):
             best, worst = order[: p.perturb_best], order[::-1][: p.perturb_best]
             X = X.copy()
             X[worst] = polynomial_mutants(self._P[best], self.random_state)
+            self._mutant_slots = worst
         return X, V
+
+    def _advance(self, infills=None, **kwargs):
+        if infills is not None and self.params.gradient_mutation > 0:
+            self._gradient_mutation(infills)
+        super()._advance(infills=infills, **kwargs)
+
+    def _gradient_mutation(self, infills):
+        """Takahama and Sakai's gradient-based mutation of the infeasible mutants of the best.
+
+        Of the mutants just evaluated (``perturb_best``), the ``gradient_mutation`` infeasible
+        ones of least violation take one Newton step onto their violated inequality constraints
+        (:func:`~auvopt.algorithms.constraints.gradient_mutation_step`); the Jacobian costs
+        ``D`` evaluations and the new point one more, and the new point replaces the mutant in
+        ``infills`` and as the particle's position (the difference points are offered to the
+        result archive, so the ε mode still returns the best feasible point evaluated).  Draws
+        no random numbers.  Equality constraints are not repaired; the step is skipped when an
+        ``n_evals`` budget has no room for the ``D + 1`` evaluations.
+        """
+        if self.problem.n_ieq_constr == 0 or len(self._mutant_slots) == 0:
+            return
+        CV = np.asarray(infills.get("CV"), dtype=float)[self._mutant_slots, 0]
+        infeasible = self._mutant_slots[CV > 0.0]
+        if infeasible.size == 0:
+            return
+        CV = np.asarray(infills.get("CV"), dtype=float)[infeasible, 0]
+        chosen = infeasible[np.argsort(CV, kind="stable")][: self.params.gradient_mutation]
+        D = self.problem.n_var
+        term = self.termination
+        X_unit, V = self._pending
+        X_unit = X_unit.copy()
+        for i in chosen:
+            if isinstance(term, MaximumFunctionCallTermination) and (
+                self.evaluator.n_eval + D + 1 > term.n_max_evals
+            ):
+                break
+            x, G = infills[i].X, np.asarray(infills[i].get("G"), dtype=float)
+            if not np.all(np.isfinite(G)) or not np.any(G > 0.0):
+                continue
+            points, h = difference_points(x, self.xl, self.xu)
+            around = Population.new(X=points)
+            self.evaluator.eval(self.problem, around, algorithm=self)
+            self._archive.offer(around, *self._fitness(around))
+            J = jacobian(around.get("G"), G, h)
+            if not np.all(np.isfinite(J)):
+                continue
+            new = Population.new(X=gradient_mutation_step(x, G, J, self.xl, self.xu)[None])
+            self.evaluator.eval(self.problem, new, algorithm=self)
+            infills[i] = new[0]
+            X_unit[i] = to_unit(new[0].X, self.xl, self.xu)
+        self._pending = (X_unit, V)
 
     def _after_evaluation(self, F, CV, improved, best_improved):
         if not best_improved:
@@ -149,6 +229,10 @@ class SPSO2011(SPSOCore):
         the order of the current comparison) are placed at polynomial mutants of the ``n`` best
         personal bests instead of their moves (:func:`~auvopt.algorithms.common.polynomial_mutants`;
         default 0, none).
+    gradient_mutation : ``n`` in ``[0, perturb_best]``: each iteration the ``n`` infeasible
+        mutants of least violation take one gradient-based mutation step (Takahama and Sakai
+        2006) onto their violated inequality constraints, at the cost of ``D + 1`` extra
+        evaluations each (default 0, none).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
 
@@ -168,10 +252,11 @@ class SPSO2011(SPSOCore):
         constraints="deb",
         boundary="clamp",
         perturb_best=0,
+        gradient_mutation=0,
         **kwargs,
     ):
         self.params = SPSO2011Params(
-            pop_size, K, w, c, hypersphere, constraints, boundary, perturb_best
+            pop_size, K, w, c, hypersphere, constraints, boundary, perturb_best, gradient_mutation
         )
         super().__init__(sampling=sampling, **kwargs)
 

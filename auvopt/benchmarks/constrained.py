@@ -6,12 +6,14 @@ pymoo's PSO and DE.  Per problem and planner: feasible runs (pymoo's definition,
 the median best ``f`` of the feasible runs, its gap to the known optimum (% of ``|f*|``) and
 whether it is no worse than pymoo's PSO.
 
-``python -m auvopt.benchmarks.constrained [--quick]`` prints the table.
+``python -m auvopt.benchmarks.constrained [--quick] [--problems g1,g7] [--planners LABEL,...]
+[--seeds 1,2] [--n-evals N] [--json PATH]`` prints the table (and writes the statistics as JSON).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
@@ -149,8 +151,30 @@ def format_table(result: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 problems, 2 seeds, 5,000 evaluations")
+    ap.add_argument("--problems", help=f"comma-separated subset of {','.join(PROBLEMS)}")
+    ap.add_argument("--planners", help="comma-separated planner labels (default: all)")
+    ap.add_argument("--seeds", help="comma-separated seeds (default 1-8; --quick: 1,2)")
+    ap.add_argument("--n-evals", type=int, help="evaluations per run (default 20,000)")
+    ap.add_argument("--json", metavar="PATH", help="also write the statistics to PATH as JSON")
     args = ap.parse_args(argv)
-    print(format_table(run(args.quick)))
+
+    def split(value):
+        return value.split(",") if value else None
+
+    planners = split(args.planners)
+    unknown = sorted(set(planners or ()) - set(PLANNERS))
+    if unknown:
+        ap.error(f"unknown planner(s) {', '.join(unknown)}; choose from {', '.join(PLANNERS)}")
+    problems = split(args.problems)
+    unknown = sorted(set(problems or ()) - set(PROBLEMS))
+    if unknown:
+        ap.error(f"unknown problem(s) {', '.join(unknown)}; choose from {', '.join(PROBLEMS)}")
+    seeds = [int(s) for s in split(args.seeds)] if args.seeds else None
+    result = run(args.quick, problems, planners, seeds, args.n_evals)
+    print(format_table(result))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(result, fh, indent=1, ensure_ascii=False)
     return 0
 
 

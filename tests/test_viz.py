@@ -15,7 +15,12 @@ from auvopt.planning.scenario import Box, Scenario, Sphere, load_scenario
 from auvopt.sim import simulate
 from auvopt.viz import ViewInputError, figure, read_view_inputs, to_html, waypoint_labels
 from auvopt.viz.plotlyjs import GL3D_BUNDLE, bundle_version
-from auvopt.viz.scene3d import N_FRAMES, _sphere_mesh, nearest_obstacle_points
+from auvopt.viz.scene3d import (
+    MAX_TICK_LABELS,
+    N_FRAMES,
+    _sphere_mesh,
+    nearest_obstacle_points,
+)
 
 RUNS_JSON = os.path.join(os.path.dirname(__file__), "..", "docs", "results", "space1", "runs.json")
 
@@ -97,6 +102,8 @@ def test_figure_traces_depth_down_and_time_slider(space1_flight):
     yt = fig.layout.scene.yaxis.tickvals  # evenly spaced, none on the corner at y = upper
     assert sc.lower[1] <= yt[0] and yt[-1] < sc.upper[1] and len(yt) >= 3
     assert len(set(np.round(np.diff(yt), 9))) == 1
+    for ax in ("xaxis", "yaxis", "zaxis"):  # few labels: each is triangulated text in WebGL
+        assert 2 <= len(fig.layout.scene[ax].tickvals) <= MAX_TICK_LABELS
     np.testing.assert_allclose(by["my plan"].x, W[:, 0])
     x, y, z = W[1]
     assert f"x = {x:.2f} m, y = {y:.2f} m, z = {z:.2f} m" in by["my plan"].text[1]

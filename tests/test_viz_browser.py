@@ -148,6 +148,12 @@ def test_forest_with_flight_is_small_and_its_slider_moves_the_vehicle(page, view
     track = json.loads(files[1].read_text())
     start = page.evaluate(f"document.getElementById('auvopt-view').data[{k}].x[0]")
     assert start == pytest.approx(track["states"][0][0])
+    # the WebGL canvas has the screen's pixels, not plotly's default of twice as many each way
+    css_w, px_w, ratio = page.evaluate(
+        "(() => { const c = document.querySelector('#auvopt-view canvas');"
+        " return [c.clientWidth, c.width, window.devicePixelRatio]; })()"
+    )
+    assert px_w == pytest.approx(css_w * min(max(ratio, 1), 2), abs=1)
     box = page.locator(".slider-rail-rect").bounding_box()
     page.mouse.click(box["x"] + box["width"] - 2, box["y"] + box["height"] / 2)
     page.wait_for_function(

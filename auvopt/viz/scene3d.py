@@ -43,6 +43,10 @@ N_FRAMES = 120
 """Positions of the time slider."""
 DIV_ID = "auvopt-view"
 """The id of the plotly graph ``div`` in the HTML page."""
+GL_PIXEL_RATIO = "Math.min(2, Math.max(1, window.devicePixelRatio || 1))"
+"""The 3D scene's WebGL canvas pixels per CSS pixel (JavaScript, evaluated in the page): the
+screen's own ratio (at most 2), not plotly's default of 2 everywhere, which on a 1:1 screen
+draws, antialiases and composites four times the pixels that are shown."""
 
 
 def _sphere_mesh(centers, radii, n_u=20, n_v=12):
@@ -194,13 +198,28 @@ def _space_trace(sc: Scenario):
     )
 
 
-def _ticks_short_of_end(lo: float, hi: float) -> list[float]:
-    """Round tick values in ``[lo, hi)`` (matplotlib's ``MaxNLocator``): the y axis's tick at
-    ``hi`` would sit, in the default view, on the corner where the depth axis's deepest label
-    is drawn, the two numbers printed over each other."""
-    ticks = MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
-    eps = 1e-9 * (hi - lo)
-    return [float(t) for t in ticks if lo - eps <= t < hi - eps]
+MAX_TICK_LABELS = 4
+"""At most this many tick labels per axis: plotly's 3D axes draw each label as triangulated text
+(``vectorize-text``), the largest part of building the scene in a browser without a GPU."""
+
+
+def _ticks(lo: float, hi: float, short_of_end: bool = False) -> list[float]:
+    """At most :data:`MAX_TICK_LABELS` round tick values in ``[lo, hi]`` (matplotlib's
+    ``MaxNLocator``), none at ``hi`` with ``short_of_end``: the y axis's tick there would sit,
+    in the default view, on the corner where the depth axis's deepest label is drawn, the two
+    numbers printed over each other."""
+    steps = [1, 2, 2.5, 5, 10]
+    for nbins in range(MAX_TICK_LABELS, 0, -1):
+        ticks = MaxNLocator(nbins=nbins, steps=steps).tick_values(lo, hi)
+        eps = 1e-9 * (hi - lo)
+        out = [
+            float(t)
+            for t in ticks
+            if lo - eps <= t < hi - eps or (not short_of_end and abs(t - hi) <= eps)
+        ]
+        if len(out) <= MAX_TICK_LABELS:
+            return out
+    return [float(lo)]
 
 
 def waypoint_labels(W: np.ndarray) -> list[str]:
@@ -506,14 +525,24 @@ def figure(
     fig.update_layout(
         title=dict(text=heading, x=0.02),
         scene=dict(
-            xaxis=dict(title=dict(text="x north (m)"), range=[lo[0], hi[0]], **axis),
+            xaxis=dict(
+                title=dict(text="x north (m)"),
+                range=[lo[0], hi[0]],
+                tickvals=_ticks(lo[0], hi[0]),
+                **axis,
+            ),
             yaxis=dict(
                 title=dict(text="y east (m)"),
                 range=[lo[1], hi[1]],
-                tickvals=_ticks_short_of_end(lo[1], hi[1]),
+                tickvals=_ticks(lo[1], hi[1], short_of_end=True),
                 **axis,
             ),
-            zaxis=dict(title=dict(text="z depth (m)"), range=[hi[2], lo[2]], **axis),
+            zaxis=dict(
+                title=dict(text="z depth (m)"),
+                range=[hi[2], lo[2]],
+                tickvals=_ticks(lo[2], hi[2]),
+                **axis,
+            ),
             aspectmode="manual",
             aspectratio=dict(x=ratio[0], y=ratio[1], z=ratio[2]),
             camera=dict(eye=dict(x=-1.1, y=-1.5, z=0.9)),
@@ -530,7 +559,8 @@ def figure(
 def to_html(fig: go.Figure) -> str:
     """One self-contained HTML page (opens offline): plotly.js embedded in its ``<head>``
     (the gl3d partial bundle when it draws the figure, :func:`auvopt.viz.plotlyjs.plotlyjs_for`),
-    the graph div ``DIV_ID`` filling the window, the page titled as the figure."""
+    the WebGL canvas at the screen's pixel ratio (:data:`GL_PIXEL_RATIO`), the graph div
+    ``DIV_ID`` filling the window, the page titled as the figure."""
     body = fig.to_html(
         include_plotlyjs=False,
         full_html=False,
@@ -544,5 +574,7 @@ def to_html(fig: go.Figure) -> str:
         '<!doctype html>\n<html>\n<head>\n<meta charset="utf-8" />\n'
         f"<title>{title}</title>\n"
         "<style>html, body {height: 100%; margin: 0;}</style>\n"
-        f"<script>{plotlyjs_for(fig)}</script>\n</head>\n<body>\n{body}\n</body>\n</html>\n"
+        f"<script>{plotlyjs_for(fig)}</script>\n"
+        f"<script>Plotly.setPlotConfig({{plotGlPixelRatio: {GL_PIXEL_RATIO}}});</script>\n"
+        f"</head>\n<body>\n{body}\n</body>\n</html>\n"
     )

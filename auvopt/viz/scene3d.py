@@ -39,8 +39,9 @@ PATH_COLORS = (
 )  # fmt: skip
 MAX_TRAJECTORY_POINTS = 1000
 """The flown trajectory is drawn through at most this many samples (evenly spaced in time)."""
-N_FRAMES = 120
-"""Positions of the time slider."""
+N_FRAMES = 60
+"""Positions of the time slider (each one a labelled step that plotly lays out in SVG when the
+page opens)."""
 DIV_ID = "auvopt-view"
 """The id of the plotly graph ``div`` in the HTML page."""
 GL_PIXEL_RATIO = "Math.min(2, Math.max(1, window.devicePixelRatio || 1))"
@@ -198,6 +199,10 @@ def _space_trace(sc: Scenario):
     )
 
 
+FRAME_NOTE = "x north, y east, z depth (drawn downward), in m"
+"""The axes' meaning, written above the scene (SVG text): the 3D axes' own titles are short
+(``x (m)``, ...) because plotly draws them as triangulated text, about 20 ms a character when
+the page opens without a GPU."""
 MAX_TICK_LABELS = 4
 """At most this many tick labels per axis: plotly's 3D axes draw each label as triangulated text
 (``vectorize-text``), the largest part of building the scene in a browser without a GPU."""
@@ -299,7 +304,10 @@ def _densify(W: np.ndarray, step: float = 0.25) -> np.ndarray:
 
 
 def _clearance_trace(points, sc: Scenario, label: str, color: str, legendgroup: str):
-    """The point of ``points`` closest to an obstacle, joined to that obstacle's surface."""
+    """The point of ``points`` closest to an obstacle, joined to that obstacle's surface by a
+    dotted segment (hover either end for the clearance).  Lines only: markers would make the
+    trace a second WebGL object with its own shader programs (several tenths of a second when
+    the page opens without a GPU)."""
     dist, near = nearest_obstacle_points(points, sc)
     k = int(np.argmin(dist))
     p, q = points[k], near[k]
@@ -308,9 +316,8 @@ def _clearance_trace(points, sc: Scenario, label: str, color: str, legendgroup: 
         x=seg[:, 0],
         y=seg[:, 1],
         z=seg[:, 2],
-        mode="lines+markers",
-        marker=dict(size=[6, 3], color=color, symbol=["x", "circle"]),
-        line=dict(color=color, width=4, dash="dot"),
+        mode="lines",
+        line=dict(color=color, width=6, dash="dot"),
         name=f"smallest clearance: {label}",
         legendgroup=legendgroup,
         showlegend=False,
@@ -521,24 +528,35 @@ def figure(
     if robust is not None and _robust_summary(robust):
         heading += f" — {_robust_summary(robust)}"
     fig = go.Figure(data=traces, frames=frames)
+    frame_note = dict(
+        text=FRAME_NOTE,
+        xref="paper",
+        yref="paper",
+        x=0.94,
+        y=1.0,
+        xanchor="right",
+        yanchor="bottom",
+        showarrow=False,
+        font=dict(size=12, color="#444444"),
+    )
     axis = dict(showbackground=True, backgroundcolor="#f4f7fb", gridcolor="#d0d7e2")
     fig.update_layout(
         title=dict(text=heading, x=0.02),
         scene=dict(
             xaxis=dict(
-                title=dict(text="x north (m)"),
+                title=dict(text="x (m)"),
                 range=[lo[0], hi[0]],
                 tickvals=_ticks(lo[0], hi[0]),
                 **axis,
             ),
             yaxis=dict(
-                title=dict(text="y east (m)"),
+                title=dict(text="y (m)"),
                 range=[lo[1], hi[1]],
                 tickvals=_ticks(lo[1], hi[1], short_of_end=True),
                 **axis,
             ),
             zaxis=dict(
-                title=dict(text="z depth (m)"),
+                title=dict(text="z (m)"),
                 range=[hi[2], lo[2]],
                 tickvals=_ticks(lo[2], hi[2]),
                 **axis,
@@ -551,6 +569,7 @@ def figure(
         legend=dict(x=0.0, y=0.95, bgcolor="rgba(255,255,255,0.7)", groupclick="togglegroup"),
         margin=dict(l=0, r=0, t=50, b=0),
         sliders=sliders,
+        annotations=[frame_note],
         hoverlabel=dict(align="left"),
     )
     return fig

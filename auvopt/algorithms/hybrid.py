@@ -96,10 +96,10 @@ class Hybrid(Algorithm):
         Only pymoo ``Algorithm`` keywords (``termination``, ``seed``, ``verbose``, ...).
 
     polish_share
-        Share of an ``n_evals`` budget kept for the polish stage (default 0.75: with roadmap
-        routes among its starts the polish, not the swarm, finds the best path on every
-        shipped scene; measured at 40,000 evaluations, 8 seeds, against 0.5: mean fitness
-        within 0.01 % on every scene, the swarm stage half as long).
+        Share of an ``n_evals`` budget kept for the polish stage (default 0.75: the returned
+        path grows from a roadmap route or a line start in most runs, from the swarm's best in
+        15 of 64 on the shipped scenes; measured at 40,000 evaluations, 8 seeds, against 0.5:
+        mean fitness within 0.01 % on every scene, the swarm stage half as long).
     roadmap
         The roadmap stage: ``True`` (default settings), a
         :class:`~auvopt.planning.roadmap.RoadmapSettings`, or ``False`` (off: the swarm starts

@@ -169,12 +169,12 @@ class SPSOCore(SwarmAlgorithm):
         """
         if self.problem.n_ieq_constr == 0 or len(self._mutant_slots) == 0:
             return
-        CV = np.asarray(infills.get("CV"), dtype=float)[self._mutant_slots, 0]
-        infeasible = self._mutant_slots[CV > 0.0]
+        CV = np.asarray(infills.get("CV"), dtype=float)[:, 0]
+        infeasible = self._mutant_slots[CV[self._mutant_slots] > 0.0]
         if infeasible.size == 0:
             return
-        CV = np.asarray(infills.get("CV"), dtype=float)[infeasible, 0]
-        chosen = infeasible[np.argsort(CV, kind="stable")][: self.params.gradient_mutation]
+        least = np.argsort(CV[infeasible], kind="stable")
+        chosen = infeasible[least][: self.params.gradient_mutation]
         D = self.problem.n_var
         term = self.termination
         X_unit, V = self._pending

@@ -316,7 +316,7 @@ def _make_report(W, Z, O, settings, scenario, reached, diverged, t_max, length, 
         # the per-sample distances once, for the clearance (their least value, the same as
         # obstacle_clearance's) and for the margin checks
         distances = obstacle_distances(X[:, 0:3], scenario)
-        clearance = float(distances.min()) if n else obstacle_clearance(X[:, 0:3], scenario)
+        clearance = float(distances.min(initial=math.inf))
         lo, hi = np.array(scenario.lower), np.array(scenario.upper)
         inside = bool(np.all((X[:, 0:3] >= lo) & (X[:, 0:3] <= hi)))
         name = scenario.name

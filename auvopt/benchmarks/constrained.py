@@ -13,7 +13,6 @@ whether it is no worse than pymoo's PSO.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
@@ -23,6 +22,7 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
 from auvopt.algorithms import SPSO2011, ImprovedSPSO
+from auvopt.experiments.output import AtomicOutput
 
 __all__ = ["PLANNERS", "PROBLEMS", "REFERENCE", "format_table", "run"]
 
@@ -173,8 +173,8 @@ def main(argv=None) -> int:
     result = run(args.quick, problems, planners, seeds, args.n_evals)
     print(format_table(result))
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(result, fh, indent=1, ensure_ascii=False)
+        with AtomicOutput() as out:
+            out.write_json(args.json, result)
     return 0
 
 

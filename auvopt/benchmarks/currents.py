@@ -11,11 +11,11 @@ Usage: ``python -m auvopt.benchmarks.currents``; :func:`run` returns the rows.
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
 from auvopt.benchmarks.best_known import best_known
+from auvopt.experiments.output import AtomicOutput
 from auvopt.planning.scenario import load_scenario, shipped_scenarios
 from auvopt.sim import simulate
 
@@ -87,8 +87,8 @@ def main(argv=None) -> None:
     rows = run()
     print(format_table(rows))
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+        with AtomicOutput() as out:
+            out.write_json(args.json, rows)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ returns the numbers as a dict.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 
@@ -34,6 +33,7 @@ from scipy.integrate import solve_ivp
 
 import auvopt
 from auvopt.benchmarks.best_known import best_known
+from auvopt.experiments.output import AtomicOutput
 from auvopt.sim.integrator import DONE, N_Z, closed_loop
 from auvopt.sim.simulate import initial_state
 
@@ -288,8 +288,8 @@ def main(argv=None) -> None:
         r = run(args.quick)
         print(format_summary(r))
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(r, fh, indent=2)
+        with AtomicOutput() as out:
+            out.write_json(args.json, r)
 
 
 if __name__ == "__main__":

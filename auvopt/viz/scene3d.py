@@ -214,9 +214,9 @@ def _ticks(lo: float, hi: float, short_of_end: bool = False) -> list[float]:
     in the default view, on the corner where the depth axis's deepest label is drawn, the two
     numbers printed over each other."""
     steps = [1, 2, 2.5, 5, 10]
+    eps = 1e-9 * (hi - lo)
     for nbins in range(MAX_TICK_LABELS, 0, -1):
         ticks = MaxNLocator(nbins=nbins, steps=steps).tick_values(lo, hi)
-        eps = 1e-9 * (hi - lo)
         out = [
             float(t)
             for t in ticks

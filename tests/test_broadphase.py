@@ -4,6 +4,9 @@ Independent references: the numba brute-force kernel (every obstacle), the numpy
 :mod:`auvopt.planning.geometry`, and dense sampling along the segments.
 """
 
+import importlib.metadata
+
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -11,7 +14,7 @@ from hypothesis import strategies as st
 
 from auvopt import AUVPathProblem, load_scenario
 from auvopt.benchmarks.scenes import random_sphere_scene
-from auvopt.planning import geometry, kernel
+from auvopt.planning import broadphase, geometry, kernel, threads
 from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
 from auvopt.planning.scenario import shipped_scenarios
 
@@ -100,6 +103,39 @@ def test_shipped_scenes_identical_with_and_without_grid(name):
     for key in a:
         assert np.array_equal(a[key], b[key]), key
     np.testing.assert_array_equal(default.clearances(X[:64]), grid.clearances(X[:64]))
+
+
+@pytest.mark.parametrize("parallel", [True, False])
+def test_path_terms_are_the_kernels_for_every_batch_size(monkeypatch, parallel):
+    """The grid's one-pass terms (serial, and split over the cores from PARALLEL_FROM paths on)
+    equal the brute-force kernel's in all five columns, bit for bit; a path with a non-finite
+    coordinate gets NaN in each."""
+    if not parallel:
+        monkeypatch.setattr(broadphase, "PARALLEL_FROM", 10**9)
+        monkeypatch.setattr(broadphase, "PARALLEL_FROM_BARRIER", 10**9)
+    sc, sr, lo, hi = _obstacles(4, 300, 30)
+    grid = build_grid(sc, sr, lo, hi)
+    for n in (4, 7, 8, 40, 2100):
+        W = _paths(n, n, 6)
+        ref = kernel.evaluate_paths(W, sc, sr, lo, hi, 0.6, 0.4)
+        assert np.array_equal(grid.path_terms(W, 0.6, 0.4), ref), n
+        assert np.array_equal(grid.path_inside_length(W), ref[:, 2]), n
+    W[3, 2, 1] = np.nan
+    got = grid.path_terms(W, 0.6, 0.4)
+    assert np.isnan(got[3]).all() and np.array_equal(got[4:], ref[4:])
+
+
+def test_numba_runs_on_tbb_when_the_wheel_is_installed():
+    """pip's tbb wheel (a dependency on x86-64) is loaded from the environment's lib folder,
+    where the dynamic loader does not look by itself, so numba's parallel regions steal work;
+    without it the small batches stay serial."""
+    try:
+        importlib.metadata.version("tbb")
+    except importlib.metadata.PackageNotFoundError:  # no wheel for this platform: barrier layers
+        assert threads.work_stealing() is False
+        return
+    assert threads.work_stealing() is True
+    assert numba.threading_layer() == "tbb"
 
 
 def test_large_scene_problem_uses_grid_and_matches_brute_force():

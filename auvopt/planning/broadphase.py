@@ -28,7 +28,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from auvopt.planning.kernel import path_row
 from auvopt.planning.narrowphase import box_chord, sphere_chord
+from auvopt.planning.threads import work_stealing
 
 __all__ = [
     "BROADPHASE_FROM",
@@ -226,14 +228,27 @@ class ObstacleGrid:
 
     def path_inside_length(self, W) -> np.ndarray:
         """Inside length (m) of each path ``W`` ``(N, n_pts, 3)`` summed over its segments."""
+        return self._walk(W, np.empty((len(W), 1)), 0.0, 0.0)[:, 0]
+
+    def path_terms(self, W, psi_max: float, theta_max: float) -> np.ndarray:
+        """Every raw §4 term of each path ``W`` ``(N, n_pts, 3)``: the ``(N, 5)`` array of
+        :func:`auvopt.planning.kernel.evaluate_paths` (length (m), F2, inside length (m), V_psi,
+        V_theta (rad)), the inside length by the grid; one pass over the batch."""
+        return self._walk(W, np.empty((len(W), 5)), float(psi_max), float(theta_max))
+
+    def _walk(self, W, out, psi_max, theta_max):
+        """Fill ``out`` ``(N, 1 | 5)`` by :func:`_inside_chunk`, over the cores from
+        ``PARALLEL_FROM`` paths on; a path with a non-finite coordinate gets NaN."""
         W, bad = _finite_rows(W)
-        out = np.empty(W.shape[0])
-        if W.shape[0] >= PARALLEL_FROM:
-            n_chunks = 4 * numba.get_num_threads()
-            _inside_parallel(W, *self._arrays(), *self._cells(), n_chunks, out)
+        N = W.shape[0]
+        if N >= (PARALLEL_FROM if work_stealing() else PARALLEL_FROM_BARRIER):
+            n_chunks = min(N, 4 * numba.get_num_threads())
+            _inside_parallel(W, *self._arrays(), *self._cells(), psi_max, theta_max, n_chunks,
+                             out)  # fmt: skip
         else:
-            _inside_chunk(W, *self._arrays(), *self._cells(), 0, W.shape[0], out)
-        out[bad] = np.nan
+            _inside_chunk(W, *self._arrays(), *self._cells(), psi_max, theta_max, 0, N, out)
+        if bad is not None:
+            out[bad] = np.nan
         return out
 
     def path_clearance(self, W, iterations: int = 60) -> np.ndarray:
@@ -245,7 +260,8 @@ class ObstacleGrid:
         W, bad = _finite_rows(W)
         out = np.empty(W.shape[0])
         _clearance_paths(W, *self._arrays(), iterations, out)
-        out[bad] = np.nan
+        if bad is not None:
+            out[bad] = np.nan
         return out
 
     def nearest_spheres(self, W, k: int) -> np.ndarray:
@@ -292,15 +308,23 @@ def _finite_rows(W):
     """``W`` as C-contiguous float64 with its non-finite paths zeroed (their result is set to
     NaN afterwards — the brute force gives NaN or inf — as the walks need finite coordinates)."""
     W = np.ascontiguousarray(W, dtype=np.float64)
+    if np.isfinite(W).all():
+        return W, None
     bad = ~np.isfinite(W).reshape(W.shape[0], -1).all(axis=1)
-    if bad.any():
-        W = W.copy()
-        W[bad] = 0.0
+    W = W.copy()
+    W[bad] = 0.0
     return W, bad
 
 
-PARALLEL_FROM = 2048
-"""Batches at least this large are split over the cores (as in :mod:`auvopt.planning.kernel`)."""
+PARALLEL_FROM = 8
+"""On numba's TBB layer (:func:`auvopt.planning.threads.work_stealing`), batches of at least
+this many paths are split over the cores (``prange``, at most 4 chunks a thread).  Starting the
+threads costs about 10 µs, a path's walk 4–15 µs (100 to 10,000 random spheres, 8 waypoints), so
+from 8 paths on the split pays (``docs/guide/large-scenes.md``)."""
+
+PARALLEL_FROM_BARRIER = 2048
+"""On the other layers (OpenMP, workqueue), whose parallel regions wait for every thread, only
+batches this large are split: a swarm's batch of 40 stays serial."""
 
 
 def _aabbs(sphere_c, sphere_r, box_lo, box_hi):
@@ -681,15 +705,22 @@ def _segment_inside(
 def _inside_chunk(
     W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
     reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
-    i0, i1, out,
+    psi_max, theta_max, i0, i1, out,
 ):  # fmt: skip
+    """Paths ``i0 … i1 - 1``: with ``out`` ``(N, 1)`` their inside length; with ``out``
+    ``(N, 5)`` every term of :func:`auvopt.planning.kernel.evaluate_paths` (its per-path loop
+    without obstacles for the length, F2 and the angles, then the inside length in column 2)."""
     K = sr.shape[0] + blo.shape[0]
     buf = np.empty(K, dtype=np.int32)
     val = np.empty(K)
     cells = np.empty(dims[0] + dims[1] + dims[2] + 1, dtype=np.int64)
     disc = np.empty(_BLOCK)
+    none3, none1 = np.empty((0, 3)), np.empty(0)
+    col = 2 if out.shape[1] == 5 else 0
     n_seg = W.shape[1] - 1
     for i in range(i0, i1):
+        if col == 2:
+            path_row(W, none3, none1, none3, none3, psi_max, theta_max, out, i)
         inside = 0.0
         for s in range(n_seg):
             ax, ay, az = W[i, s, 0], W[i, s, 1], W[i, s, 2]
@@ -701,21 +732,21 @@ def _inside_chunk(
                                 b_id, w_occ, w_start, w_id, cells, buf, val, disc)  # fmt: skip
             for m in range(n):
                 inside += val[m]
-        out[i] = inside
+        out[i, col] = inside
 
 
 @numba.njit(cache=True, parallel=True)
 def _inside_parallel(
     W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
     reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
-    n_chunks, out,
+    psi_max, theta_max, n_chunks, out,
 ):  # fmt: skip
     N = W.shape[0]
     for c in numba.prange(n_chunks):
         _inside_chunk(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big,
                       reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id,
-                      w_occ, w_start, w_id, c * N // n_chunks, (c + 1) * N // n_chunks,
-                      out)  # fmt: skip
+                      w_occ, w_start, w_id, psi_max, theta_max, c * N // n_chunks,
+                      (c + 1) * N // n_chunks, out)  # fmt: skip
 
 
 # --- clearance ---------------------------------------------------------------------------------

@@ -27,7 +27,9 @@ def _wrap(a):
 
 
 @numba.njit(cache=True)
-def _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i):
+def path_row(W, sc, sr, blo, bhi, psi_max, theta_max, out, i):
+    """The five terms of :func:`evaluate_paths` for path ``i`` of ``W`` -> ``out[i, :5]`` (the
+    broad phase calls it without obstacles, then writes its own inside length)."""
     n_pts = W.shape[1]
     n_seg = n_pts - 1
     length = 0.0
@@ -79,13 +81,13 @@ def _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i):
 @numba.njit(cache=True)
 def _paths_serial(W, sc, sr, blo, bhi, psi_max, theta_max, out):
     for i in range(W.shape[0]):
-        _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
+        path_row(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
 
 
 @numba.njit(cache=True, parallel=True)
 def _paths_parallel(W, sc, sr, blo, bhi, psi_max, theta_max, out):
     for i in numba.prange(W.shape[0]):
-        _path(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
+        path_row(W, sc, sr, blo, bhi, psi_max, theta_max, out, i)
 
 
 PARALLEL_FROM = 2048

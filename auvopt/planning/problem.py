@@ -270,11 +270,7 @@ class AUVPathProblem(Problem):
         (sc, sr), (blo, bhi) = self._spheres, self._boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
         if self.backend == "numba" and self.grid is not None:
-            none3, none1 = np.empty((0, 3)), np.empty(0)
-            length, F2, _, v_psi, v_theta = kernel.evaluate_paths(
-                W, none3, none1, none3, none3, psi_max, theta_max
-            ).T
-            inside = self.grid.path_inside_length(W)
+            length, F2, inside, v_psi, v_theta = self.grid.path_terms(W, psi_max, theta_max).T
         elif self.backend == "numba":
             length, F2, inside, v_psi, v_theta = kernel.evaluate_paths(
                 W, sc, sr, blo, bhi, psi_max, theta_max

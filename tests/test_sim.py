@@ -399,3 +399,21 @@ def test_large_scene_caption_clears_the_axes_and_views_share_one_ranking():
     c, r = sc.sphere_arrays(inflated=False)
     seg = np.linalg.norm(np.cross(c - W[0], W[-1] - W[0]), axis=1) / np.linalg.norm(W[-1] - W[0])
     assert np.argmin(np.maximum(seg - r, 0) / r) in order[:5]  # W is the straight line
+
+
+def test_short_depth_box_gets_few_depth_ticks_whose_labels_do_not_overlap():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from auvopt.benchmarks.scenes import random_sphere_scene
+    from auvopt.experiments.plan_figures import paths_figure
+
+    sc = random_sphere_scene(300)  # 2 km x 2 km x 200 m: the z box is a tenth of the x-y ones
+    W = np.linspace(sc.start_array, sc.goal_array, 6)
+    fig = paths_figure(sc, {"line": W})
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    (ax3d,) = [ax for ax in fig.axes if ax.name == "3d"]
+    labels = [t for t in ax3d.zaxis.get_ticklabels() if t.get_text() and t.get_visible()]
+    assert 2 <= len(labels) <= 3
+    boxes = [t.get_window_extent(renderer) for t in labels]
+    assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1 :])

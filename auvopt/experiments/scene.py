@@ -10,6 +10,7 @@ import weakref
 
 import numpy as np
 from matplotlib import colors as mpl_colors
+from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from auvopt.planning.scenario import Scenario
@@ -39,6 +40,11 @@ MAX_DOTS_3D = 20000
 
 MAX_2D = 10000
 """Large scenes, 2D views: the this many obstacles nearest the path (relative to size)."""
+
+Z_BINS_PER_ASPECT = 20
+"""A 3D view whose z box is short (z extent below ``0.45`` of the largest x-y extent, as the
+axes are drawn to scale) gets at most ``max(2, round(this x ratio))`` depth tick intervals, so
+its labels do not overlap: a 2 km x 2 km x 200 m space gets 0, 100, 200."""
 
 SPHERE_COLOR = "tab:gray"
 BOX_COLOR = "tab:brown"
@@ -240,6 +246,9 @@ def setup_axes_3d(ax, scenario: Scenario, title: str = ""):
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(hi[2], lo[2])  # z is depth (NED): down is down
     ax.set_box_aspect(hi - lo, zoom=1.15)
+    ratio = (hi[2] - lo[2]) / max(hi[0] - lo[0], hi[1] - lo[1])
+    if ratio < 0.45:
+        ax.zaxis.set_major_locator(MaxNLocator(nbins=max(2, round(Z_BINS_PER_ASPECT * ratio))))
     ax.set_xlabel("x north (m)", labelpad=8)
     ax.set_ylabel("y east (m)", labelpad=8)
     ax.set_zlabel("z depth (m)", labelpad=4)

@@ -4,7 +4,8 @@ On the random-sphere scenes of :mod:`auvopt.benchmarks.scenes` (2 km x 2 km x 20
 waypoints), per obstacle count, measured in one run:
 
 - evaluation, µs per path at batch 40: the grid (``broadphase="grid"``) and the brute force
-  (``broadphase="none"``) side by side, and the largest difference of their terms (must be 0);
+  (``broadphase="none"``) side by side, the best of ``EVAL_ROUNDS`` rounds over all the counts,
+  and the largest difference of their terms (must be 0);
 - planning: the wall time of the default planner (``hybrid``) at a fixed budget;
 - tracking: the wall time of :func:`auvopt.sim.simulate` on that plan, and the flown-path
   clearance alone, grid against the dense formula (the dense one only up to ``DENSE_MAX``);
@@ -27,10 +28,15 @@ from auvopt.benchmarks.evaluate import throughput
 from auvopt.benchmarks.scenes import random_sphere_scene
 from auvopt.planning.problem import AUVPathProblem
 
-__all__ = ["DENSE_MAX", "PATH_SEED", "run"]
+__all__ = ["DENSE_MAX", "EVAL_ROUNDS", "PATH_SEED", "run"]
 
 PATH_SEED = 1
 """Seed of the evaluated paths (the scenes use seed 0)."""
+
+EVAL_ROUNDS = 3
+"""The evaluation speeds are measured in this many rounds over all the counts (the best of each
+kept), so that a drift of the machine's speed during the run hits every count alike instead of
+tilting the fitted exponent."""
 
 DENSE_MAX = 1000
 """The dense (samples x obstacles) flown-path clearance is only measured up to this count: at
@@ -66,17 +72,25 @@ def run(quick: bool = False) -> dict:
     counts = (100, 1000, 10000) if quick else (100, 1000, 10000, 100000)
     t_eval = 0.05 if quick else 0.2
     n_evals = 2000 if quick else 10000
+    scenes = {n: random_sphere_scene(n) for n in counts}
+    problems = {
+        n: (AUVPathProblem(sc, broadphase="grid"), AUVPathProblem(sc, broadphase="none"))
+        for n, sc in scenes.items()
+    }
+    best = {n: [0.0, 0.0] for n in counts}
+    for _ in range(EVAL_ROUNDS):
+        for n, pair in problems.items():
+            for k, problem in enumerate(pair):
+                best[n][k] = max(best[n][k], throughput(problem, 40, t_eval, seed=PATH_SEED))
     rows = []
-    for n in counts:
-        sc = random_sphere_scene(n)
-        grid, brute = AUVPathProblem(sc, broadphase="grid"), AUVPathProblem(sc, broadphase="none")
+    for n, sc in scenes.items():
+        grid, brute = problems[n]
         # the paths' random stream must not be the scene's (seed 0): with the same stream the
         # waypoints of the first paths would be the first spheres' centres
         X = np.random.default_rng(PATH_SEED).uniform(grid.xl, grid.xu, (40, grid.n_var))
         a, b = grid.terms(X), brute.terms(X)
         diff = max(float(np.max(np.abs(a[k].astype(float) - b[k].astype(float)))) for k in a)
-        eval_grid = 1e6 / throughput(grid, 40, t_eval, seed=PATH_SEED)
-        eval_brute = 1e6 / throughput(brute, 40, t_eval, seed=PATH_SEED)
+        eval_grid, eval_brute = (1e6 / v for v in best[n])
         t_plan, result = _timed(lambda sc=sc: plan(sc, "hybrid", budget=Budget(n_evals=n_evals)))
         t_track, report = _timed(lambda sc=sc, W=result.waypoints: simulate(W, sc))
         P = report.states[:, :3]

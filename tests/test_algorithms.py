@@ -629,6 +629,7 @@ def test_parameters_and_public_names():
         "boundary": "clamp",
         "perturb_best": 0,
         "gradient_mutation": 0,
+        "polish_share": 0.0,
     }
 
 

@@ -278,6 +278,9 @@ def test_presets():
     assert general["gradient_mutation"] == 0
     assert SPSO2011.preset("general").parameters["gradient_mutation"] == 1
     assert SPSO2011().parameters["gradient_mutation"] == 0
+    # the final local search: both general presets, neither default
+    assert general["polish_share"] == SPSO2011.preset("general").parameters["polish_share"] > 0
+    assert ImprovedSPSO().parameters["polish_share"] == SPSO2011().parameters["polish_share"] == 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -384,6 +387,7 @@ def test_defaults_keep_the_clamp_and_no_perturbation(cls):
     # the switch to the old behaviour: the defaults are the code before the general presets
     p = cls().parameters
     assert p["boundary"] == "clamp" and p["perturb_best"] == 0 and p["gradient_mutation"] == 0
+    assert p["polish_share"] == 0.0
     a = minimize(get_problem("g9"), cls(), ("n_evals", 1000), seed=3)
     b = minimize(
         get_problem("g9"), cls(boundary="clamp", perturb_best=0), ("n_evals", 1000), seed=3

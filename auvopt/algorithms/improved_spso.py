@@ -37,6 +37,7 @@ from auvopt.algorithms.spso2011 import (
     HYPERSPHERE_CHOICES,
     SPSOCore,
     check_gradient_mutation,
+    check_polish_share,
 )
 
 __all__ = ["MUTATION_TRIGGERS", "PRESETS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
@@ -135,6 +136,7 @@ class ImprovedSPSOParams:
     boundary: str = "clamp"
     perturb_best: int = 0
     gradient_mutation: int = 0
+    polish_share: float = 0.0
     preset: str = field(init=False)
     """Derived, for provenance: ``"auv"``, ``"general"`` or ``"spec"`` when every parameter but
     ``pop_size`` is that of :data:`PRESETS` / :data:`SPEC_DEFAULTS`, else ``"custom"``."""
@@ -176,6 +178,7 @@ class ImprovedSPSOParams:
         check_choice("boundary", self.boundary, BOUNDARY_CHOICES)
         put("perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size))
         put("gradient_mutation", check_gradient_mutation(self.gradient_mutation, self))
+        put("polish_share", check_polish_share(self.polish_share))
         put("preset", _preset_name(self))
 
 
@@ -232,6 +235,8 @@ class ImprovedSPSO(SPSOCore):
     gradient_mutation : ``n`` in ``[0, perturb_best]``: gradient-based mutation of the ``n``
         least-violating infeasible mutants each iteration (default 0, none), as in
         :class:`SPSO2011`.
+    polish_share : share of an ``n_evals`` budget left to the final local search (default 0,
+        none), as in :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
@@ -270,6 +275,7 @@ class ImprovedSPSO(SPSOCore):
         boundary="clamp",
         perturb_best=0,
         gradient_mutation=0,
+        polish_share=0.0,
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -297,6 +303,7 @@ class ImprovedSPSO(SPSOCore):
             boundary,
             perturb_best,
             gradient_mutation,
+            polish_share,
         )
         super().__init__(sampling=sampling, **kwargs)
 

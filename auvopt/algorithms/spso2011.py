@@ -27,6 +27,8 @@ from auvopt.algorithms.common import (
     centre_of_gravity,
     confine,
     confine_random,
+    deb_better,
+    from_unit,
     hypersphere_sample,
     polynomial_mutants,
     random_topology,
@@ -35,11 +37,13 @@ from auvopt.algorithms.common import (
 )
 from auvopt.algorithms.constraints import (
     ConstraintHandling,
+    DebArchive,
     constraint_handling,
     difference_points,
     gradient_mutation_step,
     jacobian,
 )
+from auvopt.algorithms.local_search import LocalSearchStopError, slsqp_polish
 
 __all__ = [
     "BOUNDARY_CHOICES",
@@ -60,11 +64,12 @@ C_SPSO = 0.5 + math.log(2.0)
 HYPERSPHERE_CHOICES = ("clerc", "uniform")
 BOUNDARY_CHOICES = ("clamp", "random")
 
-GENERAL = {"constraints": "epsilon", "perturb_best": 4}
+GENERAL = {"constraints": "epsilon", "perturb_best": 4, "polish_share": 0.05}
 """The keywords shared by the ``"general"`` presets of SPSO2011 and ImprovedSPSO: the ε-constrained
-comparison (default schedule, ``tau_c = 0.2``) and polynomial mutants of the 4 best personal
-bests in the places of the 4 worst particles; the clamp stays.  Chosen by measurement on pymoo's
-g-suite, seeds 1001 and up ([constraints guide](../guide/constraints.md))."""
+comparison (default schedule, ``tau_c = 0.2``), polynomial mutants of the 4 best personal bests in
+the places of the 4 worst particles, and the final local search (SLSQP from the best point found)
+on the last 5% of an ``n_evals`` budget; the clamp stays.  Chosen by measurement on pymoo's
+g-suite ([constraints guide](../guide/constraints.md))."""
 
 PRESETS = {"standard": {}, "general": GENERAL | {"gradient_mutation": 1}}
 """Named parameter sets of :meth:`SPSO2011.preset` (keywords that differ from the defaults).
@@ -90,6 +95,7 @@ class SPSO2011Params:
     boundary: str = "clamp"
     perturb_best: int = 0
     gradient_mutation: int = 0
+    polish_share: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "constraints", constraint_handling(self.constraints))
@@ -105,6 +111,7 @@ class SPSO2011Params:
         object.__setattr__(
             self, "gradient_mutation", check_gradient_mutation(self.gradient_mutation, self)
         )
+        object.__setattr__(self, "polish_share", check_polish_share(self.polish_share))
 
 
 def check_gradient_mutation(value, params):
@@ -118,6 +125,11 @@ def check_gradient_mutation(value, params):
     return value
 
 
+def check_polish_share(value):
+    """``polish_share`` as a float in ``[0, 1)``, else ``ValueError``."""
+    return check_real("polish_share", value, 0.0, 1.0, high_open=True)
+
+
 class SPSOCore(SwarmAlgorithm):
     """The SPSO2011 move, shared by :class:`SPSO2011` and ImprovedSPSO (one code path, §5).
 
@@ -126,6 +138,10 @@ class SPSOCore(SwarmAlgorithm):
 
     def _initial_velocity(self, X):
         return self.random_state.random(X.shape) - X
+
+    def _setup(self, problem, **kwargs):
+        super()._setup(problem, **kwargs)
+        self._polished = False
 
     def _after_initialization(self):
         self._links = random_topology(self.pop_size, self.params.K, self.random_state)
@@ -154,6 +170,82 @@ class SPSOCore(SwarmAlgorithm):
         if infills is not None and self.params.gradient_mutation > 0:
             self._gradient_mutation(infills)
         super()._advance(infills=infills, **kwargs)
+        if self.params.polish_share > 0.0:
+            self._final_polish()
+
+    def _final_polish(self):
+        """The final local search (:func:`~auvopt.algorithms.local_search.slsqp_polish`), once.
+
+        With an ``n_evals`` budget ``E``: after the first iteration that leaves at most
+        ``polish_share E`` evaluations, SLSQP runs from the best point evaluated (the result
+        archive: Deb's rules, ``CV <= 0``), then from the other personal bests in the order of
+        the current comparison, until the budget is spent (:meth:`_local_search`).  Whatever
+        the searches leave unspent, the swarm's further iterations use.  Other terminations:
+        nothing happens.  Draws no random numbers.
+        """
+        term = self.termination
+        if self._polished or not isinstance(term, MaximumFunctionCallTermination):
+            return
+        if term.n_max_evals - self.evaluator.n_eval > self.params.polish_share * term.n_max_evals:
+            return
+        self._polished = True
+        order = np.argsort(self._cmp.rank(self._PF, self._PCV), kind="stable")
+        starts = [(order[0], self._archive.individual.X)]
+        starts += [(i, from_unit(self._P[i], self.xl, self.xu)) for i in order[1:]]
+        self._local_search(starts, term.n_max_evals)
+
+    def _local_search(self, starts, limit):
+        """SLSQP from each ``(particle, x0)`` of ``starts`` in turn while the evaluations stay
+        within ``limit``; each start is restarted from the best point of its own search while a
+        run improves it, then run once more from that point without the constraint margin
+        (:data:`~auvopt.algorithms.local_search.POLISH_MARGIN`; where it ends feasible it gains
+        the last digits on an active constraint).  Every point is offered to the result archive,
+        and a search's best replaces its particle's personal best if it beats it under the
+        current comparison."""
+        search = DebArchive()
+
+        def evaluate(X):
+            if self.evaluator.n_eval + len(X) > limit:
+                raise LocalSearchStopError("budget spent")
+            pop = Population.new(X=X)
+            self.evaluator.eval(self.problem, pop, algorithm=self)
+            F, CV = self._fitness(pop)
+            self._archive.offer(pop, F, CV)
+            search.offer(pop, F, CV)
+            n = len(X)
+            G, H = (pop.get(key) for key in ("G", "H"))
+            G, H = (
+                np.zeros((n, 0)) if A is None or np.size(A) == 0 else np.reshape(A, (n, -1))
+                for A in (G, H)
+            )
+            return F, G, H
+
+        for i, x0 in starts:
+            search.individual = None
+            while True:  # restart from the search's best point while a run improves it
+                before = None if search.individual is None else (search.F, search.CV)
+                if not slsqp_polish(evaluate, x0, self.xl, self.xu):
+                    self._keep_polished(i, search)
+                    return
+                if before is not None and not deb_better(search.F, search.CV, *before, 0.0):
+                    break
+                x0 = search.individual.X
+            # a last run without the margin: the archive keeps what it reaches where feasible
+            done = slsqp_polish(evaluate, search.individual.X, self.xl, self.xu, margin=0.0)
+            self._keep_polished(i, search)
+            if not done:
+                return
+
+    def _keep_polished(self, i, search):
+        """The best point of a local search from particle ``i`` becomes its personal best if it
+        beats it under the current comparison."""
+        if search.individual is None:
+            return
+        if self._cmp.better(search.F, search.CV, self._PF[i], self._PCV[i]):
+            self._P[i] = to_unit(search.individual.X, self.xl, self.xu)
+            self._PF[i], self._PCV[i] = search.F, search.CV
+            self.pop[i] = search.individual
+            self._best = self._cmp.best(self._PF, self._PCV)
 
     def _gradient_mutation(self, infills):
         """Takahama and Sakai's gradient-based mutation of the infeasible mutants of the best.
@@ -233,6 +325,11 @@ class SPSO2011(SPSOCore):
         mutants of least violation take one gradient-based mutation step (Takahama and Sakai
         2006) onto their violated inequality constraints, at the cost of ``D + 1`` extra
         evaluations each (default 0, none).
+    polish_share : share in ``[0, 1)`` of an ``n_evals`` budget left to a final local search:
+        SLSQP with forward-difference derivatives from the best point found, then from the
+        other personal bests, until the budget is spent
+        (:func:`~auvopt.algorithms.local_search.slsqp_polish`; default 0, none; nothing with
+        other terminations).
     **kwargs : only pymoo ``Algorithm`` keywords (``termination``, ``output``, ``callback``,
         ``save_history``, ``verbose``, ``seed``, ...); anything else is a ``TypeError``.
 
@@ -253,10 +350,20 @@ class SPSO2011(SPSOCore):
         boundary="clamp",
         perturb_best=0,
         gradient_mutation=0,
+        polish_share=0.0,
         **kwargs,
     ):
         self.params = SPSO2011Params(
-            pop_size, K, w, c, hypersphere, constraints, boundary, perturb_best, gradient_mutation
+            pop_size,
+            K,
+            w,
+            c,
+            hypersphere,
+            constraints,
+            boundary,
+            perturb_best,
+            gradient_mutation,
+            polish_share,
         )
         super().__init__(sampling=sampling, **kwargs)
 

@@ -28,9 +28,10 @@ def test_constrained_section_statistics_match_the_runs():
     assert row["feasible"] == len(fs)
     if fs:
         assert row["median_f"] == pytest.approx(np.median(fs), rel=0, abs=0)
-        assert row["gap_pct"] == pytest.approx(
-            100 * (np.median(fs) + 6961.81387558) / 6961.81387558
-        )
+        # against the cell's optimum itself: the gap is now ~1e-9 %, below the rounding of
+        # the optimum's digits above
+        optimum = cell["optimum"]
+        assert row["gap_pct"] == pytest.approx(100 * (np.median(fs) - optimum) / abs(optimum))
         ref = rows["pymoo-pso"]["median_f"]
         if ref is not None:
             assert row["no_worse_than_pso"] == (row["median_f"] <= ref)

@@ -274,9 +274,10 @@ def test_presets():
     assert {k: spec[k] for k in SPEC_DEFAULTS} == SPEC_DEFAULTS
     with pytest.raises(ValueError, match="preset must be one of 'auv', 'general'"):
         ImprovedSPSO.preset("paper")
-    # the gradient-based mutation: SPSO2011's general preset only
-    assert general["gradient_mutation"] == 0
-    assert SPSO2011.preset("general").parameters["gradient_mutation"] == 1
+    # the gradient-based mutation and the perturbation: both general presets, the same values
+    assert general["gradient_mutation"] == 1 and general["perturb_best"] == 8
+    s_general = SPSO2011.preset("general").parameters
+    assert s_general["gradient_mutation"] == 1 and s_general["perturb_best"] == 8
     assert SPSO2011().parameters["gradient_mutation"] == 0
     # the final local search: both general presets, neither default
     assert general["polish_share"] == SPSO2011.preset("general").parameters["polish_share"] > 0

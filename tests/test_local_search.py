@@ -140,3 +140,15 @@ def test_polish_share_validation_and_default(cls):
     ):
         with pytest.raises(ValueError, match=match):
             cls(polish_share=bad)
+
+
+@pytest.mark.parametrize("cls", [SPSO2011, ImprovedSPSO])
+def test_general_presets_end_on_g4s_vertex_to_the_last_digits(cls):
+    # g4's optimum has three bounds and two constraints active: the bounds are reached (to
+    # rounding) and the last run without the margin gains the digits the margin costs (the
+    # margin alone ends about 1.2e-7 above the optimum, pymoo's PSO 1.8e-7 at the median)
+    problem = get_problem("g4")
+    optimum = float(np.asarray(problem.pareto_front()).ravel()[0])
+    res = minimize(problem, cls.preset("general"), ("n_evals", 20000), seed=1)
+    assert res.CV[0] <= 0.0 and res.F[0] - optimum < 1e-9
+    assert np.allclose(res.X[[0, 1, 3]], [78.0, 33.0, 45.0], rtol=0.0, atol=1e-12)

@@ -97,10 +97,10 @@ PRESETS = {
 Deb's rules of §5 (``constraints="deb"``), the clamp and no perturbation; a bare
 ``ImprovedSPSO()`` is this preset.  ``"general"``: for pymoo's constrained problems — the §5
 values with ``K = 10``, no threshold mutation and the keywords shared with
-``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison and
-mutants of the 4 best personal bests in the places of the 4 worst particles), chosen by
-measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8;
-[constraints guide](../guide/constraints.md)).
+``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison,
+mutants of the 8 best personal bests in the places of the 8 worst particles, the gradient-based
+mutation of one mutant and the final local search on the last 5% of the budget), chosen by
+measurement on pymoo's g-suite ([constraints guide](../guide/constraints.md)).
 """
 
 
@@ -200,10 +200,11 @@ class ImprovedSPSO(SPSOCore):
     defaults re-tuned for AUV path planning, what this library is for and what its
     planners and command line use — with Deb's rules (§5) as the constraint handling.
     ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
-    comparison and the perturbation of the best; :data:`PRESETS`),
-    ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).  The bare class stays the AUV preset
-    because the planners, the command line and every AUV benchmark were tuned and measured with it
-    and the general preset's perturbation is measured only on pymoo's g-suite.
+    comparison, the perturbation of the best, the gradient-based mutation and the final local
+    search; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).  The bare
+    class stays the AUV preset because the planners, the command line and every AUV benchmark were
+    tuned and measured with it and the general preset's options are measured only on pymoo's
+    g-suite.
     ``parameters`` records every value and the derived ``preset`` (``"auv"``, ``"general"``,
     ``"spec"`` or ``"custom"``), so each run's provenance says which one it used.
 

@@ -64,22 +64,25 @@ C_SPSO = 0.5 + math.log(2.0)
 HYPERSPHERE_CHOICES = ("clerc", "uniform")
 BOUNDARY_CHOICES = ("clamp", "random")
 
-GENERAL = {"constraints": "epsilon", "perturb_best": 4, "polish_share": 0.05}
+GENERAL = {
+    "constraints": "epsilon",
+    "perturb_best": 8,
+    "gradient_mutation": 1,
+    "polish_share": 0.05,
+}
 """The keywords shared by the ``"general"`` presets of SPSO2011 and ImprovedSPSO: the ε-constrained
-comparison (default schedule, ``tau_c = 0.2``), polynomial mutants of the 4 best personal bests in
-the places of the 4 worst particles, and the final local search (SLSQP from the best point found)
-on the last 5% of an ``n_evals`` budget; the clamp stays.  Chosen by measurement on pymoo's
-g-suite ([constraints guide](../guide/constraints.md))."""
+comparison (default schedule, ``tau_c = 0.2``), polynomial mutants of the 8 best personal bests in
+the places of the 8 worst particles, the gradient-based mutation of the least violating infeasible
+mutant each iteration (Takahama and Sakai 2006), and the final local search (SLSQP from the best
+point found; Kraft 1988) on the last 5% of an ``n_evals`` budget; the clamp stays.  Chosen by
+measurement on pymoo's g-suite, checked on seeds no benchmark uses
+([constraints guide](../guide/constraints.md))."""
 
-PRESETS = {"standard": {}, "general": GENERAL | {"gradient_mutation": 1}}
+PRESETS = {"standard": {}, "general": dict(GENERAL)}
 """Named parameter sets of :meth:`SPSO2011.preset` (keywords that differ from the defaults).
 
 ``"standard"``: Clerc's SPSO2011 of §5 with Deb's rules, the clamp and no perturbation (a bare
-``SPSO2011()``); ``"general"``: :data:`GENERAL` and the gradient-based mutation of the least
-violating infeasible mutant each iteration (``gradient_mutation = 1``; Takahama and Sakai 2006),
-for general constrained pymoo problems.  ImprovedSPSO's general preset does not take the
-gradient-based mutation: on the tuning seeds it cost ImprovedSPSO precision on g9 and g10
-([constraints guide](../guide/constraints.md))."""
+``SPSO2011()``); ``"general"``: :data:`GENERAL`, for general constrained pymoo problems."""
 
 
 @dataclass(frozen=True)

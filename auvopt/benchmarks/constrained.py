@@ -41,9 +41,9 @@ PLANNERS = {
     "improved-spso (auv)": lambda pop_size: ImprovedSPSO.preset("auv", pop_size=pop_size),
 }
 """Label -> factory of a fresh algorithm with population ``pop_size``.  ``(general)``: the general
-presets (ε comparison and perturbation of the best); ``(ε only)``: the ε comparison alone, the
-previous general setting of SPSO2011; ``(deb)``: the old constraint handling
-(``constraints="deb"``), kept to show what the ε mode changed."""
+presets (ε comparison, perturbation of the best, gradient-based mutation, final local search);
+``(ε only)``: the ε comparison alone, the previous general setting of SPSO2011; ``(deb)``: the old
+constraint handling (``constraints="deb"``), kept to show what the ε mode changed."""
 
 
 def _optimum(problem) -> float:

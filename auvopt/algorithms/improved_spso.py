@@ -37,6 +37,7 @@ from auvopt.algorithms.spso2011 import (
     HYPERSPHERE_CHOICES,
     SPSOCore,
     check_gradient_mutation,
+    check_polish_share,
 )
 
 __all__ = ["MUTATION_TRIGGERS", "PRESETS", "SPEC_DEFAULTS", "ImprovedSPSO", "ImprovedSPSOParams"]
@@ -96,10 +97,10 @@ PRESETS = {
 Deb's rules of §5 (``constraints="deb"``), the clamp and no perturbation; a bare
 ``ImprovedSPSO()`` is this preset.  ``"general"``: for pymoo's constrained problems — the §5
 values with ``K = 10``, no threshold mutation and the keywords shared with
-``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison and
-mutants of the 4 best personal bests in the places of the 4 worst particles), chosen by
-measurement on pymoo's g-suite on seeds 1001 and up (the benchmark uses 1-8;
-[constraints guide](../guide/constraints.md)).
+``SPSO2011.preset("general")`` (:data:`auvopt.algorithms.spso2011.GENERAL`: the ε comparison,
+mutants of the 8 best personal bests in the places of the 8 worst particles, the gradient-based
+mutation of one mutant and the final local search on the last 5% of the budget), chosen by
+measurement on pymoo's g-suite ([constraints guide](../guide/constraints.md)).
 """
 
 
@@ -135,6 +136,7 @@ class ImprovedSPSOParams:
     boundary: str = "clamp"
     perturb_best: int = 0
     gradient_mutation: int = 0
+    polish_share: float = 0.0
     preset: str = field(init=False)
     """Derived, for provenance: ``"auv"``, ``"general"`` or ``"spec"`` when every parameter but
     ``pop_size`` is that of :data:`PRESETS` / :data:`SPEC_DEFAULTS`, else ``"custom"``."""
@@ -176,6 +178,7 @@ class ImprovedSPSOParams:
         check_choice("boundary", self.boundary, BOUNDARY_CHOICES)
         put("perturb_best", check_int("perturb_best", self.perturb_best, 0, self.pop_size))
         put("gradient_mutation", check_gradient_mutation(self.gradient_mutation, self))
+        put("polish_share", check_polish_share(self.polish_share))
         put("preset", _preset_name(self))
 
 
@@ -197,10 +200,11 @@ class ImprovedSPSO(SPSOCore):
     defaults re-tuned for AUV path planning, what this library is for and what its
     planners and command line use — with Deb's rules (§5) as the constraint handling.
     ``ImprovedSPSO.preset("general")`` is for general constrained pymoo problems (the ε-constrained
-    comparison and the perturbation of the best; :data:`PRESETS`),
-    ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).  The bare class stays the AUV preset
-    because the planners, the command line and every AUV benchmark were tuned and measured with it
-    and the general preset's perturbation is measured only on pymoo's g-suite.
+    comparison, the perturbation of the best, the gradient-based mutation and the final local
+    search; :data:`PRESETS`), ``ImprovedSPSO.spec_defaults()`` the paper's values (§5).  The bare
+    class stays the AUV preset because the planners, the command line and every AUV benchmark were
+    tuned and measured with it and the general preset's options are measured only on pymoo's
+    g-suite.
     ``parameters`` records every value and the derived ``preset`` (``"auv"``, ``"general"``,
     ``"spec"`` or ``"custom"``), so each run's provenance says which one it used.
 
@@ -232,6 +236,8 @@ class ImprovedSPSO(SPSOCore):
     gradient_mutation : ``n`` in ``[0, perturb_best]``: gradient-based mutation of the ``n``
         least-violating infeasible mutants each iteration (default 0, none), as in
         :class:`SPSO2011`.
+    polish_share : share of an ``n_evals`` budget left to the final local search (default 0,
+        none), as in :class:`SPSO2011`.
     w, c1, c2 : ``None`` follows the schedule; a number fixes the coefficient for the whole run
         (``ImprovedSPSO(w=W_SPSO, c1=C_SPSO, c2=C_SPSO, mutation=False)`` is SPSO2011).
     sampling : the initial positions, as pymoo's algorithms take them — a pymoo ``Sampling``
@@ -270,6 +276,7 @@ class ImprovedSPSO(SPSOCore):
         boundary="clamp",
         perturb_best=0,
         gradient_mutation=0,
+        polish_share=0.0,
         **kwargs,
     ):
         self.params = ImprovedSPSOParams(
@@ -297,6 +304,7 @@ class ImprovedSPSO(SPSOCore):
             boundary,
             perturb_best,
             gradient_mutation,
+            polish_share,
         )
         super().__init__(sampling=sampling, **kwargs)
 

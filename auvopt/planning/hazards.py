@@ -83,7 +83,7 @@ def _positive_measure(c0, c1, c2, t0, t1):
     disc = c1 * c1 - 4.0 * c2 * c0
     sq = np.sqrt(np.maximum(disc, 0.0))
     q = -0.5 * (c1 + np.copysign(sq, c1))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # inf roots clip
         r_lin = np.where(c1 != 0.0, -c0 / np.where(c1 != 0.0, c1, 1.0), np.nan)
         r1 = np.where(lin, r_lin, q / np.where(lin, 1.0, c2))
         r2 = np.where(lin, r_lin, np.where(q != 0.0, c0 / np.where(q != 0.0, q, 1.0), r1))

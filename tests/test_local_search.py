@@ -4,29 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pymoo.core.problem import Problem
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
+from test_constraints import Recording  # a problem that records every point it evaluates
 
 from auvopt.algorithms import SPSO2011, ImprovedSPSO
 from auvopt.algorithms.local_search import POLISH_MARGIN, LocalSearchStopError, slsqp_polish
-
-
-class Recording(Problem):
-    """A pymoo problem that records every point it evaluates (F and pymoo's CV)."""
-
-    def __init__(self, inner):
-        self.inner = inner
-        super().__init__(
-            n_var=inner.n_var, n_obj=1, n_ieq_constr=inner.n_ieq_constr, xl=inner.xl, xu=inner.xu
-        )
-        self.F, self.CV = [], []
-
-    def _evaluate(self, x, out, *args, **kwargs):
-        F, G = self.inner.evaluate(x, return_values_of=["F", "G"])
-        out["F"], out["G"] = F, G
-        self.F.append(F[:, 0])
-        self.CV.append(np.maximum(G, 0.0).sum(axis=1))
 
 
 class Counter:

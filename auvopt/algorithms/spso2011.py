@@ -210,10 +210,7 @@ class SPSOCore(SwarmAlgorithm):
         def evaluate(X):
             if self.evaluator.n_eval + len(X) > limit:
                 raise LocalSearchStopError("budget spent")
-            pop = Population.new(X=X)
-            self.evaluator.eval(self.problem, pop, algorithm=self)
-            F, CV = self._fitness(pop)
-            self._archive.offer(pop, F, CV)
+            pop, F, CV = self._evaluate_offered(X)
             search.offer(pop, F, CV)
             n = len(X)
             G, H = (pop.get(key) for key in ("G", "H"))
@@ -250,6 +247,15 @@ class SPSOCore(SwarmAlgorithm):
             self.pop[i] = search.individual
             self._best = self._cmp.best(self._PF, self._PCV)
 
+    def _evaluate_offered(self, X):
+        """Evaluate positions ``X`` (problem space) beside the swarm's moves — counted against
+        the budget, offered to the result archive; returns the population, its F and CV."""
+        pop = Population.new(X=X)
+        self.evaluator.eval(self.problem, pop, algorithm=self)
+        F, CV = self._fitness(pop)
+        self._archive.offer(pop, F, CV)
+        return pop, F, CV
+
     def _gradient_mutation(self, infills):
         """Takahama and Sakai's gradient-based mutation of the infeasible mutants of the best.
 
@@ -283,9 +289,7 @@ class SPSOCore(SwarmAlgorithm):
             if not np.all(np.isfinite(G)) or not np.any(G > 0.0):
                 continue
             points, h = difference_points(x, self.xl, self.xu)
-            around = Population.new(X=points)
-            self.evaluator.eval(self.problem, around, algorithm=self)
-            self._archive.offer(around, *self._fitness(around))
+            around = self._evaluate_offered(points)[0]
             J = jacobian(around.get("G"), G, h)
             if not np.all(np.isfinite(J)):
                 continue

@@ -263,3 +263,22 @@ def test_signed_distances_match_the_brute_force_loop(seed, n_sph, n_box):
     assert np.isnan(got[7]) == bool(n_sph + n_box) and np.array_equal(
         np.delete(got, 7), np.delete(ref, 7)
     )
+
+
+def test_segments_of_many_centre_runs_are_bit_identical():
+    # 2 m centre columns over a 300 m x 300 m x 10 m slab: a segment across it passes far more
+    # columns than the walk gathers at a time (broadphase._RUNS), so its runs are tested in
+    # several batches
+    rng = np.random.default_rng(31)
+    sc = rng.uniform(0, [300.0, 300.0, 10.0], (8000, 3))
+    sr = rng.uniform(0.5, 2.0, 8000)
+    lo = rng.uniform(0, [300.0, 300.0, 10.0], (100, 3))
+    hi = lo + rng.uniform(0.5, 2.0, (100, 3))
+    grid = build_grid(sc, sr, lo, hi, centre_size=(2.0, 2.0))
+    W = rng.uniform(0, [300.0, 300.0, 10.0], (30, 4, 3))
+    # a segment passes at least |dx| / h + |dy| / h - 1 columns of edge h
+    columns = (np.abs(np.diff(W[:, :, :2], axis=1)) / grid.centre_cell[:2]).sum(axis=-1) - 1
+    assert (columns > broadphase._RUNS).sum() > 10
+    brute = kernel.evaluate_paths(W, sc, sr, lo, hi, 1.0, 1.0)[:, 2]
+    got = grid.path_inside_length(W)
+    assert np.array_equal(got, brute) and (got > 0).sum() > 20

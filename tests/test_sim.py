@@ -369,7 +369,7 @@ def test_falls_back_to_the_vm_without_a_compiler(monkeypatch):
         simulate(TURN_PATH, chunk=334, backend="compiled")
 
 
-def test_large_scene_caption_clears_the_axes_and_views_share_one_ranking():
+def test_large_scene_caption_clears_the_axes_and_obstacles_rank_by_gap_relative_to_size():
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -391,14 +391,10 @@ def test_large_scene_caption_clears_the_axes_and_views_share_one_ranking():
         box = caption.get_window_extent(renderer)
         for ax in fig.axes:
             assert not box.overlaps(ax.get_tightbbox(renderer)), ax.get_title()
-    order = scene._rank(sc, W, False)
-    assert scene._rank(sc, W, False) is order  # the views of one figure: one ranking
-    assert scene._rank(sc, W[:3], False) is not order
-    again = scene._ranking(sc, W.reshape(-1, 3), False)
-    assert np.array_equal(order, again) and not order.flags.writeable
+    order = scene.obstacle_ranking(sc, W)
     c, r = sc.sphere_arrays(inflated=False)
     seg = np.linalg.norm(np.cross(c - W[0], W[-1] - W[0]), axis=1) / np.linalg.norm(W[-1] - W[0])
-    assert np.argmin(np.maximum(seg - r, 0) / r) in order[:5]  # W is the straight line
+    assert np.array_equal(order, np.argsort(np.maximum(seg - r, 0) / r, kind="stable"))
 
 
 def test_short_depth_box_gets_few_depth_ticks_whose_labels_do_not_overlap():

@@ -33,10 +33,12 @@ __all__ = ["DENSE_MAX", "EVAL_ROUNDS", "PATH_SEED", "run"]
 PATH_SEED = 1
 """Seed of the evaluated paths (the scenes use seed 0)."""
 
-EVAL_ROUNDS = 3
+EVAL_ROUNDS = 8
 """The evaluation speeds are measured in this many rounds over all the counts (the best of each
 kept), so that a drift of the machine's speed during the run hits every count alike instead of
-tilting the fitted exponent."""
+tilting the fitted exponent.  The 100,000-sphere scene's evaluation, whose obstacle rows (3.2
+MB) live in the shared L3 cache, swings by up to 1.4x within minutes on this machine; eight
+short rounds (3 x 0.1 s each per count) catch its quiet moments where three long ones did not."""
 
 DENSE_MAX = 1000
 """The dense (samples x obstacles) flown-path clearance is only measured up to this count: at
@@ -70,7 +72,7 @@ def run(quick: bool = False) -> dict:
     from auvopt.sim.simulate import obstacle_clearance
 
     counts = (100, 1000, 10000) if quick else (100, 1000, 10000, 100000)
-    t_eval = 0.05 if quick else 0.2
+    t_eval = 0.05 if quick else 0.1
     n_evals = 2000 if quick else 10000
     scenes = {n: random_sphere_scene(n) for n in counts}
     problems = {

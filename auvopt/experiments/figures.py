@@ -17,6 +17,7 @@ from auvopt.experiments.scene import (
     add_lod_note,
     draw_obstacles_2d,
     draw_obstacles_3d,
+    obstacle_ranking,
     setup_axes_3d,
 )
 
@@ -163,7 +164,7 @@ def trajectory_3d_figure(report, scenario=None) -> Figure:
     ax = fig.add_subplot(projection="3d")
     W, X = report.waypoints, report.states
     if scenario is not None:
-        draw_obstacles_3d(ax, scenario, inflated=False, alpha=0.22, focus=W)
+        draw_obstacles_3d(ax, scenario, alpha=0.22, ranking=obstacle_ranking(scenario, W))
         setup_axes_3d(ax, scenario)
     else:
         pts = np.vstack([W, X[:, :3]])
@@ -200,9 +201,10 @@ def projections_figure(report, scenario=None) -> Figure:
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.3))
     axes = [fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])]
     W, X = report.waypoints, report.states
+    ranking = obstacle_ranking(scenario, W) if scenario is not None else None
     for ax, plane, (i, j) in zip(axes, ("xy", "xz", "yz"), ((0, 1), (0, 2), (1, 2)), strict=True):
         if scenario is not None:
-            draw_obstacles_2d(ax, scenario, plane, inflated=False, alpha=0.3, focus=W)
+            draw_obstacles_2d(ax, scenario, plane, alpha=0.3, ranking=ranking)
         else:
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_xlabel(_AXIS[i])

@@ -12,6 +12,7 @@ from auvopt.experiments.scene import (
     add_lod_note,
     draw_obstacles_2d,
     draw_obstacles_3d,
+    obstacle_ranking,
     setup_axes_3d,
 )
 
@@ -32,11 +33,12 @@ def paths_figure(
     gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
     focus = np.vstack([np.asarray(P, dtype=float) for P in paths.values()]) if paths else None
-    draw_obstacles_3d(ax3, scenario, focus=focus)
+    ranking = obstacle_ranking(scenario, focus)
+    draw_obstacles_3d(ax3, scenario, ranking=ranking)
     axes2 = [fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])]
     for ax, plane in zip(axes2, ("xy", "xz"), strict=True):
-        draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12, focus=focus)
-        draw_obstacles_2d(ax, scenario, plane, focus=focus)
+        draw_obstacles_2d(ax, scenario, plane, inflated=True, alpha=0.12, ranking=ranking)
+        draw_obstacles_2d(ax, scenario, plane, ranking=ranking)
     colors = mpl.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (label, P) in enumerate(paths.items()):
         P = np.asarray(P)

@@ -6,7 +6,6 @@ Shared by the planning and the tracking figures so that every 3D view looks the 
 from __future__ import annotations
 
 import textwrap
-import weakref
 
 import numpy as np
 from matplotlib import colors as mpl_colors
@@ -24,6 +23,7 @@ __all__ = [
     "draw_seabed_2d",
     "draw_seabed_3d",
     "lod_note",
+    "obstacle_ranking",
     "setup_axes_3d",
 ]
 
@@ -76,30 +76,18 @@ def draw_seabed_2d(ax, scenario: Scenario):
     ax.clabel(cs, fontsize=7, fmt="%.0f m")
 
 
-_LAST_RANK: list = []
-"""``[(weak reference to the scenario, inflated, focus bytes), order]`` of the last
-:func:`_rank`: a figure draws its 3D and 2D views of one scene with one ranking (0.1-0.2 s a
-ranking at 100,000 obstacles)."""
+def obstacle_ranking(scenario: Scenario, focus=None) -> np.ndarray:
+    """Obstacle indices (spheres ``0 … n_s - 1``, then boxes ``n_s …``) best first: smallest
+    distance (m) from the obstacle to the ``focus`` polyline ``(N, 3)`` (default: the start-goal
+    line), relative to the obstacle's size (radius, or half the box diagonal), ties by index.
 
-
-def _rank(scenario: Scenario, focus, inflated: bool) -> np.ndarray:
-    """Obstacle indices (spheres, then boxes) best first: smallest distance to the ``focus``
-    polyline (or the start-goal line) relative to the obstacle's size (a read-only array)."""
+    A large scene's figure ranks once and hands the ranking to each of its views
+    (:func:`draw_obstacles_3d`, :func:`draw_obstacles_2d`): 0.1–0.2 s at 100,000 obstacles, and
+    every view, the margin shells included, then shows the same obstacles."""
     P = np.asarray(focus if focus is not None else [scenario.start, scenario.goal], dtype=float)
     P = P.reshape(-1, 3)
-    if _LAST_RANK:
-        (ref, was_inflated, was_focus), order = _LAST_RANK
-        if ref() is scenario and was_inflated == inflated and was_focus == P.tobytes():
-            return order
-    order = _ranking(scenario, P, inflated)
-    order.setflags(write=False)
-    _LAST_RANK[:] = [(weakref.ref(scenario), inflated, P.tobytes()), order]
-    return order
-
-
-def _ranking(scenario: Scenario, P: np.ndarray, inflated: bool) -> np.ndarray:
-    c, r = scenario.sphere_arrays(inflated=inflated)
-    lo, hi = scenario.box_arrays(inflated=inflated)
+    c, r = scenario.sphere_arrays(inflated=False)
+    lo, hi = scenario.box_arrays(inflated=False)
     centres = np.concatenate([c, (lo + hi) / 2]).reshape(-1, 3)
     size = np.concatenate([r, np.linalg.norm(hi - lo, axis=1) / 2])
     dist = np.full(len(centres), np.inf)
@@ -167,10 +155,10 @@ def _box_quads(lo, hi) -> np.ndarray:
     return corners[:, faces].reshape(-1, 4, 3)
 
 
-def _draw_large_3d(ax, scenario, inflated, alpha, focus):
+def _draw_large_3d(ax, scenario, inflated, alpha, ranking):
     c, r = scenario.sphere_arrays(inflated=inflated)
     lo, hi = scenario.box_arrays(inflated=inflated)
-    order = _rank(scenario, focus, inflated)
+    order = obstacle_ranking(scenario) if ranking is None else ranking
     near, rest = order[:MAX_SURFACES_3D], order[MAX_SURFACES_3D:]
     ns = len(r)
     s_idx, b_idx = near[near < ns], near[near >= ns] - ns
@@ -197,18 +185,18 @@ def _draw_large_3d(ax, scenario, inflated, alpha, focus):
 
 
 def draw_obstacles_3d(
-    ax, scenario: Scenario, inflated: bool = False, alpha: float = 0.25, focus=None
+    ax, scenario: Scenario, inflated: bool = False, alpha: float = 0.25, ranking=None
 ):
     """Spheres as surfaces and boxes as shaded faces, to scale (inflated by the margin or not).
 
-    Above ``SMALL_SCENE`` obstacles: the ``MAX_SURFACES_3D`` nearest the ``focus`` polyline
-    ``(N, 3)`` (default: the start-goal line) relative to their size as coarse surfaces in one
-    merged collection, the others as dots (see :func:`lod_note` for the figure's caption).
+    Above ``SMALL_SCENE`` obstacles: the first ``MAX_SURFACES_3D`` of ``ranking``
+    (:func:`obstacle_ranking`; default: ranked against the start-goal line) as coarse surfaces in
+    one merged collection, the others as dots (see :func:`lod_note` for the figure's caption).
     Over the seabed when the scenario has one.
     """
     draw_seabed_3d(ax, scenario)
     if scenario.n_obstacles > SMALL_SCENE:
-        _draw_large_3d(ax, scenario, inflated, alpha, focus)
+        _draw_large_3d(ax, scenario, inflated, alpha, ranking)
         return
     u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
     centers, radii = scenario.sphere_arrays(inflated=inflated)
@@ -258,12 +246,12 @@ def setup_axes_3d(ax, scenario: Scenario, title: str = ""):
 
 
 def draw_obstacles_2d(
-    ax, scenario: Scenario, plane: str, inflated: bool = False, alpha=0.3, focus=None
+    ax, scenario: Scenario, plane: str, inflated: bool = False, alpha=0.3, ranking=None
 ):
     """Obstacle outlines projected on ``plane`` ("xy", "xz" or "yz"), to scale.
 
-    Above ``SMALL_SCENE`` obstacles: two merged collections, of at most the ``MAX_2D`` obstacles
-    nearest the ``focus`` polyline (relative to size; default the start-goal line)."""
+    Above ``SMALL_SCENE`` obstacles: two merged collections, of the first ``MAX_2D`` obstacles of
+    ``ranking`` (:func:`obstacle_ranking`; default: ranked against the start-goal line)."""
     from matplotlib.collections import EllipseCollection, PolyCollection
     from matplotlib.patches import Circle, Rectangle
 
@@ -273,7 +261,7 @@ def draw_obstacles_2d(
     centers, radii = scenario.sphere_arrays(inflated=inflated)
     lows, highs = scenario.box_arrays(inflated=inflated)
     if scenario.n_obstacles > SMALL_SCENE:
-        keep = _rank(scenario, focus, inflated)[:MAX_2D]
+        keep = (obstacle_ranking(scenario) if ranking is None else ranking)[:MAX_2D]
         ns = len(radii)
         centers, radii = centers[keep[keep < ns]], radii[keep[keep < ns]]
         lows, highs = lows[keep[keep >= ns] - ns], highs[keep[keep >= ns] - ns]

@@ -30,6 +30,7 @@ import numpy as np
 
 from auvopt.planning.kernel import path_row
 from auvopt.planning.narrowphase import box_chord, sphere_chord
+from auvopt.planning.prefetch import prefetch
 from auvopt.planning.threads import work_stealing
 
 __all__ = [
@@ -69,6 +70,13 @@ walk."""
 _BLOCK = 64
 """A run of centre-tier spheres is tested in blocks of this many: first the discriminant of
 every row (a branch-free loop), then the exact chord for the few with a positive one."""
+
+_RUNS = 64
+"""The centre tier's runs of a segment are gathered this many at a time before they are tested,
+so that the rows of the next ones can be prefetched (:func:`auvopt.planning.prefetch.prefetch`)."""
+
+PREFETCH_AHEAD = 2
+"""While run ``j`` is tested, the first rows of run ``j + PREFETCH_AHEAD`` are prefetched."""
 
 _PAD = 1e-7
 """Relative widening (of the cell size) of every walk: far above rounding, far below a cell."""
@@ -621,16 +629,58 @@ def _insert_chord(o, ax, ay, az, dx, dy, dz, a, seg, sc, sr, blo, bhi, buf, val,
 
 
 @numba.njit(cache=True, inline="always")
+def _runs_inside(runs, n_runs, ax, ay, az, dx, dy, dz, a, seg, ns, s_start, s_item, s_id,
+                 b_start, b_item, b_id, buf, val, n, disc):  # fmt: skip
+    """The centre tier's runs ``runs[:n_runs]`` (first cell, end cell) of a segment: insert the
+    inside lengths of their spheres and boxes into ``buf``, ``val``; returns the new count.  The
+    first rows of run ``j + PREFETCH_AHEAD`` are prefetched while run ``j`` is tested."""
+    for j in range(n_runs):
+        if j + PREFETCH_AHEAD < n_runs:
+            q = s_start[runs[j + PREFETCH_AHEAD, 0]]
+            for k in range(4):
+                prefetch(s_item, k, q)
+        c0, c1 = runs[j, 0], runs[j, 1]
+        if a > 0.0:
+            for q0 in range(s_start[c0], s_start[c1], _BLOCK):
+                q1 = min(q0 + _BLOCK, s_start[c1])
+                for m in range(q0, q1):
+                    mx = ax - s_item[0, m]
+                    my = ay - s_item[1, m]
+                    mz = az - s_item[2, m]
+                    b = dx * mx + dy * my + dz * mz
+                    r = s_item[3, m]
+                    disc[m - q0] = b * b - a * (mx * mx + my * my + mz * mz - r * r)
+                for m in range(q0, q1):
+                    if disc[m - q0] > 0.0:
+                        v = sphere_chord(
+                            ax, ay, az, dx, dy, dz, a, seg, s_item[0, m], s_item[1, m],
+                            s_item[2, m], s_item[3, m],
+                        )  # fmt: skip
+                        if v != 0.0:
+                            n = _insert_sorted(buf, val, n, s_id[m], v)
+        for m in range(b_start[c0], b_start[c1]):
+            v = box_chord(
+                ax, ay, az, dx, dy, dz, seg, b_item[m, 0], b_item[m, 1], b_item[m, 2],
+                b_item[m, 3], b_item[m, 4], b_item[m, 5],
+            )  # fmt: skip
+            if v != 0.0:
+                n = _insert_sorted(buf, val, n, ns + b_id[m], v)
+    return n
+
+
+@numba.njit(cache=True, inline="always")
 def _segment_inside(
     ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
     reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item, b_id, w_occ, w_start, w_id,
-    cells, buf, val, disc,
+    scratch,
 ):  # fmt: skip
     """Distinct obstacles the segment enters, sorted by index, with their inside lengths (m)
     -> ``buf[:n]``, ``val[:n]`` (the brute force's order: spheres, then boxes); returns n.
 
     The ``big`` list; the wide tier along the cells the segment passes; the centre tier in the
-    cells within ``reach`` of it, one contiguous run of rows per (x, y) column."""
+    cells within ``reach`` of it, one contiguous run of rows per (x, y) column.  ``scratch``:
+    the work arrays ``(cells, buf, val, disc, runs)`` of :func:`_inside_chunk`."""
+    cells, buf, val, disc, runs = scratch
     a = dx * dx + dy * dy + dz * dz
     seg = math.sqrt(a)
     ns = sr.shape[0]
@@ -648,6 +698,7 @@ def _segment_inside(
         return n
     nx, ny, nz = c_dims[0], c_dims[1], c_dims[2]
     pad = reach
+    n_runs = 0
     t0, t1 = _slab(ax, dx, org[0] - pad, org[0] + nx * c_cell[0] + pad, 0.0, 1.0)
     t0, t1 = _slab(ay, dy, org[1] - pad, org[1] + ny * c_cell[1] + pad, t0, t1)
     t0, t1 = _slab(az, dz, org[2] - pad, org[2] + nz * c_cell[2] + pad, t0, t1)
@@ -672,32 +723,16 @@ def _segment_inside(
                 continue
             k0, k1 = _run(az + v0 * dz, az + v1 * dz, pad, org[2], ic2, nz)
             c0 = (ix * ny + iy) * nz + k0
-            c1 = c0 + (k1 - k0) + 1
-            if a > 0.0:
-                for q0 in range(s_start[c0], s_start[c1], _BLOCK):
-                    q1 = min(q0 + _BLOCK, s_start[c1])
-                    for m in range(q0, q1):
-                        mx = ax - s_item[0, m]
-                        my = ay - s_item[1, m]
-                        mz = az - s_item[2, m]
-                        b = dx * mx + dy * my + dz * mz
-                        r = s_item[3, m]
-                        disc[m - q0] = b * b - a * (mx * mx + my * my + mz * mz - r * r)
-                    for m in range(q0, q1):
-                        if disc[m - q0] > 0.0:
-                            v = sphere_chord(
-                                ax, ay, az, dx, dy, dz, a, seg, s_item[0, m], s_item[1, m],
-                                s_item[2, m], s_item[3, m],
-                            )  # fmt: skip
-                            if v != 0.0:
-                                n = _insert_sorted(buf, val, n, s_id[m], v)
-            for m in range(b_start[c0], b_start[c1]):
-                v = box_chord(
-                    ax, ay, az, dx, dy, dz, seg, b_item[m, 0], b_item[m, 1], b_item[m, 2],
-                    b_item[m, 3], b_item[m, 4], b_item[m, 5],
-                )  # fmt: skip
-                if v != 0.0:
-                    n = _insert_sorted(buf, val, n, ns + b_id[m], v)
+            runs[n_runs, 0] = c0
+            runs[n_runs, 1] = c0 + (k1 - k0) + 1
+            n_runs += 1
+            if n_runs == runs.shape[0]:
+                n = _runs_inside(runs, n_runs, ax, ay, az, dx, dy, dz, a, seg, ns,
+                                 s_start, s_item, s_id, b_start, b_item, b_id, buf, val, n,
+                                 disc)  # fmt: skip
+                n_runs = 0
+    n = _runs_inside(runs, n_runs, ax, ay, az, dx, dy, dz, a, seg, ns, s_start, s_item, s_id,
+                     b_start, b_item, b_id, buf, val, n, disc)  # fmt: skip
     return n
 
 
@@ -715,6 +750,7 @@ def _inside_chunk(
     val = np.empty(K)
     cells = np.empty(dims[0] + dims[1] + dims[2] + 1, dtype=np.int64)
     disc = np.empty(_BLOCK)
+    scratch = (cells, buf, val, disc, np.empty((_RUNS, 2), dtype=np.int64))
     none3, none1 = np.empty((0, 3)), np.empty(0)
     col = 2 if out.shape[1] == 5 else 0
     n_seg = W.shape[1] - 1
@@ -729,7 +765,7 @@ def _inside_chunk(
             dz = W[i, s + 1, 2] - az
             n = _segment_inside(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, org, cell, dims, big,
                                 reach, c_cell, c_dims, s_start, s_item, s_id, b_start, b_item,
-                                b_id, w_occ, w_start, w_id, cells, buf, val, disc)  # fmt: skip
+                                b_id, w_occ, w_start, w_id, scratch)  # fmt: skip
             for m in range(n):
                 inside += val[m]
         out[i, col] = inside

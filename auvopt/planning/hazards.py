@@ -113,7 +113,7 @@ def hazard_lengths_numpy(A, B, gx, gy, gd, min_depth, min_altitude) -> np.ndarra
     t_s = np.clip((min_depth - A[:, 2]) / np.where(moving, dz, 1.0), 0.0, 1.0)
     shallow = np.where(moving, np.where(dz > 0.0, t_s, 1.0 - t_s), A[:, 2] < min_depth)
     # seabed: split at the interior grid lines
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # inf: no crossing
         tx = (gx[1:-1][None] - A[:, :1]) / D[:, :1]
         ty = (gy[1:-1][None] - A[:, 1:2]) / D[:, 1:2]
     tx = np.where(np.isfinite(tx), np.clip(tx, 0.0, 1.0), 1.0)

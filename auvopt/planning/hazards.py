@@ -110,7 +110,8 @@ def hazard_lengths_numpy(A, B, gx, gy, gd, min_depth, min_altitude) -> np.ndarra
     # surface: z(t) = az + t dz < d_min
     dz = D[:, 2]
     moving = dz != 0.0
-    t_s = np.clip((min_depth - A[:, 2]) / np.where(moving, dz, 1.0), 0.0, 1.0)
+    with np.errstate(over="ignore"):  # a tiny dz: an infinite parameter, clipped
+        t_s = np.clip((min_depth - A[:, 2]) / np.where(moving, dz, 1.0), 0.0, 1.0)
     shallow = np.where(moving, np.where(dz > 0.0, t_s, 1.0 - t_s), A[:, 2] < min_depth)
     # seabed: split at the interior grid lines
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # inf: no crossing

@@ -157,14 +157,18 @@ def _endpoints_3d(ax, W):
     ax.plot(*W[-1][:, None], marker="*", color="gold", ms=15, label="goal", **kw)
 
 
-def trajectory_3d_figure(report, scenario=None) -> Figure:
-    """3D view: planned polyline, tracked trajectory and (to scale) the scenario's obstacles."""
+def trajectory_3d_figure(report, scenario=None, ranking=None) -> Figure:
+    """3D view: planned polyline, tracked trajectory and (to scale) the scenario's obstacles
+    (a large scene's by ``ranking``, default :func:`~auvopt.experiments.scene.obstacle_ranking`
+    against the waypoints)."""
     fig = Figure(figsize=(9, 7.5))
     fig.subplots_adjust(left=0.0, right=0.95, bottom=0.03, top=0.95)
     ax = fig.add_subplot(projection="3d")
     W, X = report.waypoints, report.states
     if scenario is not None:
-        draw_obstacles_3d(ax, scenario, alpha=0.22, ranking=obstacle_ranking(scenario, W))
+        if ranking is None:
+            ranking = obstacle_ranking(scenario, W)
+        draw_obstacles_3d(ax, scenario, alpha=0.22, ranking=ranking)
         setup_axes_3d(ax, scenario)
     else:
         pts = np.vstack([W, X[:, :3]])
@@ -195,13 +199,15 @@ def _note(fig, scenario) -> None:
         add_lod_note(fig, scenario)
 
 
-def projections_figure(report, scenario=None) -> Figure:
-    """xy, xz and yz projections of planned and tracked paths over the obstacles (to scale)."""
+def projections_figure(report, scenario=None, ranking=None) -> Figure:
+    """xy, xz and yz projections of planned and tracked paths over the obstacles (to scale; a
+    large scene's by ``ranking``, as :func:`trajectory_3d_figure`)."""
     fig = Figure(figsize=(14, 6.8), layout="constrained")
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.3))
     axes = [fig.add_subplot(grid[:, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1])]
     W, X = report.waypoints, report.states
-    ranking = obstacle_ranking(scenario, W) if scenario is not None else None
+    if scenario is not None and ranking is None:
+        ranking = obstacle_ranking(scenario, W)
     for ax, plane, (i, j) in zip(axes, ("xy", "xz", "yz"), ((0, 1), (0, 2), (1, 2)), strict=True):
         if scenario is not None:
             draw_obstacles_2d(ax, scenario, plane, alpha=0.3, ranking=ranking)
@@ -319,10 +325,11 @@ def controls_figure(report) -> Figure:
 
 def tracking_figures(report, scenario=None) -> dict[str, Figure]:
     """All tracking figures by name: ``trajectory_3d``, ``projections``, ``heading_pitch``,
-    ``errors``, ``controls``."""
+    ``errors``, ``controls`` (the two obstacle views share one ranking of the obstacles)."""
+    ranking = None if scenario is None else obstacle_ranking(scenario, report.waypoints)
     return {
-        "trajectory_3d": trajectory_3d_figure(report, scenario),
-        "projections": projections_figure(report, scenario),
+        "trajectory_3d": trajectory_3d_figure(report, scenario, ranking),
+        "projections": projections_figure(report, scenario, ranking),
         "heading_pitch": heading_pitch_figure(report),
         "errors": errors_figure(report),
         "controls": controls_figure(report),

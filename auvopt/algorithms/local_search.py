@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize as scipy_minimize
 
-from auvopt.algorithms.constraints import difference_points
+from auvopt.algorithms.constraints import difference_points, jacobian
 
 __all__ = [
     "POLISH_MARGIN",
@@ -107,7 +107,7 @@ def slsqp_polish(
             remember(
                 derivatives,
                 key,
-                ((F - f) / step, ((G - g) / step[:, None]).T, ((H - h) / step[:, None]).T),
+                ((F - f) / step, jacobian(G, g, step), jacobian(H, h, step)),
             )
         return derivatives[key]
 

@@ -16,6 +16,7 @@ from auvopt.sim import simulate
 from auvopt.viz import ViewInputError, figure, read_view_inputs, to_html, waypoint_labels
 from auvopt.viz.plotlyjs import GL3D_BUNDLE, bundle_version
 from auvopt.viz.scene3d import (
+    COMPILE_HINT,
     MAX_TICK_LABELS,
     N_FRAMES,
     _sphere_mesh,
@@ -262,6 +263,9 @@ def test_to_html_is_self_contained(space1_flight):
     # the installed plotly.py writes figures for the vendored bundle's plotly.js version
     assert bundle_version(gl3d) == plotly.offline.get_plotlyjs_version()
     assert gl3d in html and plotly.offline.get_plotlyjs() not in html
+    # the bundle's script opens with V8's compile hint: a comment on the script's first line
+    assert f"<script>{COMPILE_HINT}\n{gl3d}</script>" in html
+    assert COMPILE_HINT.startswith("//# ") and "\n" not in COMPILE_HINT
     assert len(html) < len(gl3d) + 1_000_000
 
 

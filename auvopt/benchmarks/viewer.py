@@ -40,11 +40,14 @@ from auvopt.sim import simulate
 from auvopt.viz import figure, to_html
 from auvopt.viz.plotlyjs import GL3D_BUNDLE
 
-__all__ = ["MAX_COLD_S", "MAX_MB", "format_table", "load_times", "run"]
+__all__ = ["MAX_COLD_S", "MAX_MB", "ROUNDS", "format_table", "load_times", "run"]
 
 MAX_MB = 8.0
 MAX_COLD_S = 3.0
 SCENE = "forest"
+ROUNDS = 5
+"""Cold loads of each page (each followed by two warm ones) in a full run; the table gives the
+median and the range."""
 
 
 def load_times(path, rounds: int = 3) -> dict:
@@ -84,15 +87,15 @@ def _pages(folder: Path) -> dict[str, Path]:
 
 
 def run(quick: bool) -> dict:
-    """Measure the pages (1 round with ``quick``, else 3); ``{"skipped": reason}`` without
-    Debian's chromium or playwright."""
+    """Measure the pages (1 round with ``quick``, else :data:`ROUNDS`); ``{"skipped": reason}``
+    without Debian's chromium or playwright."""
     try:
         import playwright  # noqa: F401
     except ImportError:
         return {"skipped": "playwright is not installed (pip install auvopt[test])"}
     if not Path(CHROMIUM).is_file():
         return {"skipped": f"no {CHROMIUM} (apt-get install chromium)"}
-    rounds = 1 if quick else 3
+    rounds = 1 if quick else ROUNDS
     folder = Path(tempfile.mkdtemp(prefix="auvopt-viewer-bench-"))
     try:
         pages = _pages(folder)
@@ -139,14 +142,15 @@ def format_table(r: dict) -> str:
         f"{r['load_average'][1]:.1f} after, on {r['cores']} cores. Targets: "
         f"≤ {MAX_MB:g} MB, cold ≤ {MAX_COLD_S:g} s.",
         "",
-        "| page | size (MB) | cold load (s, median) | warm load (s, median) "
+        "| page | size (MB) | cold load (s, median) | cold, range (s) | warm load (s, median) "
         "| cold / full-bundle plotly page | console errors |",
-        "|---|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for row in r["rows"]:
         lines.append(
             f"| {row['page']} | {row['mb']:.2f} | {row['cold_median_s']:.2f} "
-            f"| {row['warm_median_s']:.2f} | {row['cold_vs_full_bundle']:.2f}× "
+            f"| {min(row['cold_s']):.2f}–{max(row['cold_s']):.2f} | {row['warm_median_s']:.2f} "
+            f"| {row['cold_vs_full_bundle']:.2f}× "
             f"| {len(row['errors'])} |"
         )
     return "\n".join(lines)
@@ -154,5 +158,5 @@ def format_table(r: dict) -> str:
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one round instead of three")
+    ap.add_argument("--quick", action="store_true", help=f"one round instead of {ROUNDS}")
     print(format_table(run(ap.parse_args().quick)))

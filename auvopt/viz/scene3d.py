@@ -48,6 +48,13 @@ GL_PIXEL_RATIO = "Math.min(2, Math.max(1, window.devicePixelRatio || 1))"
 """The 3D scene's WebGL canvas pixels per CSS pixel (JavaScript, evaluated in the page): the
 screen's own ratio (at most 2), not plotly's default of 2 everywhere, which on a 1:1 screen
 draws, antialiases and composites four times the pixels that are shown."""
+COMPILE_HINT = "//# allFunctionsCalledOnLoad"
+"""The first line of the embedded plotly.js: V8's *explicit compile hint* (Chromium 136 and later;
+a comment to other browsers), which compiles every function of the script with the script
+instead of each one on its first call.  Most of plotly.js runs while the page opens, and a
+function compiled lazily is parsed twice (skimmed with the script, parsed again when first
+called); with the hint, evaluating the gl3d bundle takes about a sixth less time in headless
+Chromium ([the viewer guide](../guide/view.md#size-and-speed))."""
 
 
 def _sphere_mesh(centers, radii, n_u=20, n_v=12):
@@ -577,9 +584,10 @@ def figure(
 
 def to_html(fig: go.Figure) -> str:
     """One self-contained HTML page (opens offline): plotly.js embedded in its ``<head>``
-    (the gl3d partial bundle when it draws the figure, :func:`auvopt.viz.plotlyjs.plotlyjs_for`),
-    the WebGL canvas at the screen's pixel ratio (:data:`GL_PIXEL_RATIO`), the graph div
-    ``DIV_ID`` filling the window, the page titled as the figure."""
+    (the gl3d partial bundle when it draws the figure, :func:`auvopt.viz.plotlyjs.plotlyjs_for`;
+    compiled eagerly, :data:`COMPILE_HINT`), the WebGL canvas at the screen's pixel ratio
+    (:data:`GL_PIXEL_RATIO`), the graph div ``DIV_ID`` filling the window, the page titled as
+    the figure."""
     body = fig.to_html(
         include_plotlyjs=False,
         full_html=False,
@@ -593,7 +601,7 @@ def to_html(fig: go.Figure) -> str:
         '<!doctype html>\n<html>\n<head>\n<meta charset="utf-8" />\n'
         f"<title>{title}</title>\n"
         "<style>html, body {height: 100%; margin: 0;}</style>\n"
-        f"<script>{plotlyjs_for(fig)}</script>\n"
+        f"<script>{COMPILE_HINT}\n{plotlyjs_for(fig)}</script>\n"
         f"<script>Plotly.setPlotConfig({{plotGlPixelRatio: {GL_PIXEL_RATIO}}});</script>\n"
         f"</head>\n<body>\n{body}\n</body>\n</html>\n"
     )

@@ -53,8 +53,8 @@ COMPILE_HINT = "//# allFunctionsCalledOnLoad"
 a comment to other browsers), which compiles every function of the script with the script
 instead of each one on its first call.  Most of plotly.js runs while the page opens, and a
 function compiled lazily is parsed twice (skimmed with the script, parsed again when first
-called); with the hint, evaluating the gl3d bundle takes about a sixth less time in headless
-Chromium ([the viewer guide](../guide/view.md#size-and-speed))."""
+called); with the hint, evaluating the gl3d bundle takes an eighth to a sixth less time in
+headless Chromium ([the viewer guide](../guide/view.md#size-and-speed))."""
 
 
 def _sphere_mesh(centers, radii, n_u=20, n_v=12):

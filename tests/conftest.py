@@ -19,7 +19,7 @@ MARKED_FILES = {
              "test_bench_generated.py", "test_notebooks.py"},
 }  # fmt: skip
 """The markers of whole test files (``pytest -m "not slow and not browser"`` runs the rest in a
-few minutes; ``pytest tests/test_geometry.py`` one layer's file in seconds)."""
+few minutes; ``pytest tests/planning/test_geometry.py`` one layer's file in seconds)."""
 
 
 def pytest_collection_modifyitems(config, items):

@@ -39,7 +39,7 @@ from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import load_scenario
 
 ALGORITHMS = {"PSO": PSO, "SPSO2011": SPSO2011, "ImprovedSPSO": ImprovedSPSO}
-REFERENCE = Path(__file__).parent / "data" / "swarms_deb_reference.json"
+REFERENCE = Path(__file__).parents[1] / "data" / "swarms_deb_reference.json"
 MODES = [
     "deb",
     "epsilon",

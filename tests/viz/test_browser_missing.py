@@ -12,7 +12,7 @@ from pathlib import Path
 from auvopt.benchmarks import viewer
 from auvopt.benchmarks.browser import browser_missing, chromium_executable
 
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parents[1]
 MISSING = "/nonexistent/auvopt-test/chromium"
 
 
@@ -20,9 +20,9 @@ def _collect(require: str):
     env = {**os.environ, "AUVOPT_CHROMIUM": MISSING, "AUVOPT_REQUIRE_BROWSER": require}
     return subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider",
-         str(TESTS / "test_viz_browser.py"), str(TESTS / "test_bench.py"),
+         str(TESTS / "viz" / "test_viz_browser.py"), str(TESTS / "benchmarks" / "test_bench.py"),
          "-k", "viz_browser or viewer_section", "--deselect",
-         "tests/test_bench.py::test_bench_quick_report_structure"],
+         "tests/benchmarks/test_bench.py::test_bench_quick_report_structure"],
         capture_output=True, text=True, timeout=600, cwd=TESTS.parent, env=env,
     )  # fmt: skip
 

@@ -11,7 +11,7 @@ from auvopt.benchmarks.convergence import PAGE_BLOCK, format_tables, load_result
 from auvopt.benchmarks.pages import read_block, replace_block
 from auvopt.errors import InputError
 
-STUDIES = Path(__file__).resolve().parent.parent / "docs" / "studies"
+STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
 
 
 def _study_script():

@@ -138,7 +138,7 @@ def test_a_folder_named_like_a_shipped_scene_does_not_hide_it(tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     assert (
         load_scenario("forest").n_obstacles
-        == load_scenario(Path(__file__).parents[1] / "problems" / "forest.toml").n_obstacles
+        == load_scenario(Path(__file__).parents[2] / "problems" / "forest.toml").n_obstacles
     )
 
 
@@ -205,7 +205,7 @@ def test_arrays_are_copies():
 
 
 def test_shipped_files_are_package_data():
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     assert (root / "problems" / "space1.toml").is_file()
     assert all(p.suffix in (".toml", ".nc") for p in (root / "problems").iterdir())
     # the bathymetry files are package data too

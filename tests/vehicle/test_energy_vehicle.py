@@ -101,7 +101,7 @@ def test_bad_speed_schedule_rejected(schedule):
 def test_energy_plan_tracked_at_its_planned_speeds(tmp_path):
     """``auvopt track`` flies an energy plan's speeds: flown time and energy within 2% of the
     planned ones (at the cruise speed it would arrive in about two thirds of the time)."""
-    sys.path.insert(0, str(Path(__file__).parent))
+    sys.path.insert(0, str(Path(__file__).parents[1] / "planning"))
     from test_zermelo import _write_unsteady
 
     scen = _write_unsteady(tmp_path)

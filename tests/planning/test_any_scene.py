@@ -31,7 +31,7 @@ from auvopt.planning.diagnose import diagnose, obstructions
 from auvopt.planning.polish import nlp_constraints, seabed_interpolant
 from auvopt.planning.seabed import bilinear_depth
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 
 
 def _latlon_axes(gx, gy, lat0, lon0):

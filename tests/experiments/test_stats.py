@@ -115,7 +115,7 @@ def test_quantile_table_hand_worked():
 
 def test_one_wilson_implementation():
     """The Wilson interval is computed in auvopt.experiments.stats only; the others call it."""
-    root = Path(__file__).resolve().parents[1] / "auvopt"
+    root = Path(__file__).resolve().parents[2] / "auvopt"
     from auvopt.experiments import robustness
 
     assert robustness.wilson_interval is wilson_interval

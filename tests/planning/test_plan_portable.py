@@ -22,7 +22,7 @@ from auvopt.planning.datafiles import (
 )
 from auvopt.planning.scenario import Scenario, load_scenario
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 SCENE = """name = "portable"
 [space]

@@ -11,7 +11,7 @@ import pytest
 from auvopt.benchmarks.headlines import END, START, headlines_markdown, write_headlines
 from auvopt.benchmarks.suite import report_markdown
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 COMMITTED_RESULTS = ROOT / "docs" / "benchmarks" / "results.json"
 
 

@@ -17,7 +17,7 @@ from auvopt import load_scenario
 from auvopt.planning import schema
 from auvopt.planning.schema import OPTIONAL, REQUIRED, SCENARIO_KEYS
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHIPPED_BATHYMETRY = ROOT / "problems" / "survey_bathymetry.nc"
 ORIGIN = [45.0, 10.0]
 """[frame] origin of the geographic examples; 0.001° is about 111 m north, 79 m east there."""

@@ -23,7 +23,7 @@ from auvopt.viz.scene3d import (
     nearest_obstacle_points,
 )
 
-RUNS_JSON = os.path.join(os.path.dirname(__file__), "..", "docs", "results", "space1", "runs.json")
+RUNS_JSON = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "results", "space1", "runs.json")
 
 
 def auvopt(*args, cwd=None):

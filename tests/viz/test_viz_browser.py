@@ -20,7 +20,7 @@ from auvopt.viz import figure, read_view_inputs
 
 require_browser(module=True)
 
-RUNS_JSON = Path(__file__).resolve().parents[1] / "docs" / "results" / "space1" / "runs.json"
+RUNS_JSON = Path(__file__).resolve().parents[2] / "docs" / "results" / "space1" / "runs.json"
 MAX_BYTES = 8_000_000
 
 # screen position of a data point: plotly's own gl3d projection (model, view, projection)

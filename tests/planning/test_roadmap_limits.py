@@ -23,7 +23,7 @@ from auvopt.planning.roadmap import (
 )
 from auvopt.planning.scenario import Scenario, load_scenario
 
-CLIMB = Path(__file__).parent / "data" / "hard_climb.toml"
+CLIMB = Path(__file__).parents[1] / "data" / "hard_climb.toml"
 """A full-width wall whose only gap is shallow and off the line, a deep start, a 25 degree pitch
 limit, 5 waypoints."""
 

@@ -14,7 +14,7 @@ from auvopt.cli import EXIT_BAD_INPUT, EXIT_ERROR, main
 from auvopt.errors import InputError
 from auvopt.planning.scenario import ScenarioError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _plan_json(tmp_path, **change) -> Path:

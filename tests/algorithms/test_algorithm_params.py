@@ -110,7 +110,7 @@ def _table_defaults(page):
     """``{name: default text}`` of the rows ``| `name`[, `name2`...] | default | ...`` of a guide
     page's parameter tables (several names share a row as a comma-separated list)."""
     rows = {}
-    text = (Path(__file__).resolve().parents[1] / "docs" / "guide" / page).read_text("utf-8")
+    text = (Path(__file__).resolve().parents[2] / "docs" / "guide" / page).read_text("utf-8")
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) < 3 or not re.fullmatch(r"`\w+`(, `\w+`)*", cells[0]):

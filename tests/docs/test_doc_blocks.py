@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PAGES = sorted(
     [ROOT / "README.md", *(ROOT / "docs").rglob("*.md")], key=lambda p: p.relative_to(ROOT)
 )
@@ -30,8 +30,8 @@ SHELL = {"bash", "sh", "console", "shell"}
 NOT_RUN = {
     "python -m pip install": "the test environment is the install",
     "python -m pytest": "this is the test suite",
-    "mkdocs build": "tests/test_docs.py builds the site (strict)",
-    "auvopt bench": "the benchmark suite runs for an hour (tests/test_bench.py runs --quick)",
+    "mkdocs build": "tests/docs/test_docs.py builds the site (strict)",
+    "auvopt bench": "the benchmark suite runs for an hour (tests/benchmarks/test_bench.py runs --quick)",
 }
 """Commands the suite does not run, by their start, with the reason."""
 

@@ -29,6 +29,7 @@ from auvopt.benchmarks.evaluate import throughput
 from auvopt.benchmarks.numbers import num
 from auvopt.benchmarks.scenes import random_sphere_scene
 from auvopt.planning.defaults import DEFAULT_POP_SIZE
+from auvopt.planning.distance import sphere_signed_distance
 from auvopt.planning.problem import AUVPathProblem
 
 __all__ = ["DENSE_MAX", "EVAL_ROUNDS", "PATH_SEED", "run"]
@@ -58,7 +59,7 @@ def _fit(x, y):
 
 def _dense_clearance(points, scenario):
     c, r = scenario.sphere_arrays(inflated=False)
-    return float((np.linalg.norm(points[:, None, :] - c[None], axis=-1) - r).min())
+    return float(sphere_signed_distance(points, c, r).min())
 
 
 def _timed(fn):

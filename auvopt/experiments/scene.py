@@ -12,6 +12,7 @@ from matplotlib import colors as mpl_colors
 from matplotlib.ticker import MaxNLocator
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from auvopt.planning.distance import segment_sphere_clearance
 from auvopt.planning.scenario import Scenario
 
 __all__ = [
@@ -125,9 +126,7 @@ def obstacle_ranking(scenario: Scenario, focus=None) -> np.ndarray:
     size = np.concatenate([r, np.linalg.norm(hi - lo, axis=1) / 2])
     dist = np.full(len(centres), np.inf)
     for a, b in zip(P[:-1], P[1:], strict=True) if len(P) > 1 else [(P[0], P[0])]:
-        d = b - a
-        t = np.clip((centres - a) @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
-        dist = np.minimum(dist, np.linalg.norm(centres - a - t[:, None] * d, axis=1))
+        dist = np.minimum(dist, segment_sphere_clearance(a, b, centres, 0.0))
     return np.argsort(np.maximum(dist - size, 0.0) / size, kind="stable")
 
 

@@ -14,7 +14,7 @@ Every obstacle (sphere or axis-aligned box, given already inflated) lies in exac
   segment, one contiguous run of rows per (x, y) column, gathered in blocks before they are tested.
 
 The candidates are collected once each (a per-query stamp), sorted, and the exact narrow phase
-of :mod:`auvopt.planning.narrowphase` is applied in index order. An obstacle the segment enters
+of :mod:`auvopt.planning.distance` is applied in index order. An obstacle the segment enters
 lies in a visited cell, and a skipped obstacle adds exactly ``0.0`` in the brute force, so the
 inside length is *bit-identical* to the brute force. Clearance queries widen the walk by a radius
 ``R`` and grow it (x4) until the nearest surface found is within ``R`` (then nothing outside the
@@ -33,8 +33,16 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from auvopt.planning.distance import (
+    box_chord,
+    obstacle_signed_distance,
+    segment_box_distance,
+    slab_clip,
+    sphere_chord,
+    sphere_clearance,
+    sphere_discriminant,
+)
 from auvopt.planning.kernel import path_row
-from auvopt.planning.narrowphase import box_chord, sphere_chord
 from auvopt.planning.prefetch import prefetch
 from auvopt.planning.threads import work_stealing
 
@@ -43,7 +51,6 @@ __all__ = [
     "MAX_SPAN",
     "ObstacleGrid",
     "build_grid",
-    "obstacle_signed_distance",
 ]
 
 BROADPHASE_FROM = 64
@@ -230,7 +237,7 @@ class ObstacleGrid:
         """Length (m) of each segment ``A[i] -> B[i]`` inside the obstacles, ``(N,)``.
 
         ``A``, ``B``: ``(N, 3)``.  The sum over obstacles of §4's exact inside length, as the
-        brute force (:func:`auvopt.planning.geometry.sphere_inside_length` + ``box_inside_length``).
+        brute force (:func:`auvopt.planning.distance.sphere_inside_length` + ``box_inside_length``).
         """
         A = np.ascontiguousarray(A, dtype=np.float64)
         B = np.ascontiguousarray(B, dtype=np.float64)
@@ -444,20 +451,6 @@ def _tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size):
 
 # --- the walk ----------------------------------------------------------------------------------
 @numba.njit(cache=True, inline="always")
-def _slab(p, q, lo, hi, t0, t1):
-    """Clip [t0, t1] to the parameters where p + t q is in [lo, hi]."""
-    if q == 0.0:
-        if p < lo or p > hi:
-            return 1.0, 0.0
-        return t0, t1
-    ta = (lo - p) / q
-    tb = (hi - p) / q
-    if ta > tb:
-        ta, tb = tb, ta
-    return max(t0, ta), min(t1, tb)
-
-
-@numba.njit(cache=True, inline="always")
 def _irange(u, v, o, c, n):
     i0 = int(math.floor((u - o) / c))
     i1 = int(math.floor((v - o) / c))
@@ -506,15 +499,15 @@ def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cst
     gx1 = org[0] + nx * cell[0]
     gy1 = org[1] + ny * cell[1]
     gz1 = org[2] + nz * cell[2]
-    t0, t1 = _slab(ax, dx, org[0] - pad, gx1 + pad, 0.0, 1.0)
-    t0, t1 = _slab(ay, dy, org[1] - pad, gy1 + pad, t0, t1)
-    t0, t1 = _slab(az, dz, org[2] - pad, gz1 + pad, t0, t1)
+    t0, t1 = slab_clip(ax, dx, org[0] - pad, gx1 + pad, 0.0, 1.0)
+    t0, t1 = slab_clip(ay, dy, org[1] - pad, gy1 + pad, t0, t1)
+    t0, t1 = slab_clip(az, dz, org[2] - pad, gz1 + pad, t0, t1)
     if t0 > t1:
         return n
     xa, xb = ax + t0 * dx, ax + t1 * dx
     i0, i1 = _irange(min(xa, xb) - pad, max(xa, xb) + pad, org[0], cell[0], nx)
     for ix in range(i0, i1 + 1):
-        u0, u1 = _slab(
+        u0, u1 = slab_clip(
             ax, dx, org[0] + ix * cell[0] - pad, org[0] + (ix + 1) * cell[0] + pad, t0, t1
         )
         if u0 > u1:
@@ -522,7 +515,7 @@ def _collect(ax, ay, az, dx, dy, dz, pad, sc, sr, blo, bhi, org, cell, dims, cst
         ya, yb = ay + u0 * dy, ay + u1 * dy
         j0, j1 = _irange(min(ya, yb) - pad, max(ya, yb) + pad, org[1], cell[1], ny)
         for iy in range(j0, j1 + 1):
-            v0, v1 = _slab(
+            v0, v1 = slab_clip(
                 ay, dy, org[1] + iy * cell[1] - pad, org[1] + (iy + 1) * cell[1] + pad, u0, u1
             )
             if v0 > v1:
@@ -553,9 +546,9 @@ def _dda(ax, ay, az, dx, dy, dz, org, cell, dims, occ, cells):
     bit set is read here, so the cells' item rows are then fetched in one batch of independent
     loads (which the processor overlaps) rather than one dependent miss per step."""
     nx, ny, nz = dims[0], dims[1], dims[2]
-    t0, t1 = _slab(ax, dx, org[0], org[0] + nx * cell[0], 0.0, 1.0)
-    t0, t1 = _slab(ay, dy, org[1], org[1] + ny * cell[1], t0, t1)
-    t0, t1 = _slab(az, dz, org[2], org[2] + nz * cell[2], t0, t1)
+    t0, t1 = slab_clip(ax, dx, org[0], org[0] + nx * cell[0], 0.0, 1.0)
+    t0, t1 = slab_clip(ay, dy, org[1], org[1] + ny * cell[1], t0, t1)
+    t0, t1 = slab_clip(az, dz, org[2], org[2] + nz * cell[2], t0, t1)
     if t0 > t1:
         return 0
     ix = min(max(int(math.floor((ax + t0 * dx - org[0]) / cell[0])), 0), nx - 1)
@@ -648,12 +641,10 @@ def _runs_inside(runs, n_runs, ax, ay, az, dx, dy, dz, a, seg, ns, s_start, s_it
             for q0 in range(s_start[c0], s_start[c1], _BLOCK):
                 q1 = min(q0 + _BLOCK, s_start[c1])
                 for m in range(q0, q1):
-                    mx = ax - s_item[0, m]
-                    my = ay - s_item[1, m]
-                    mz = az - s_item[2, m]
-                    b = dx * mx + dy * my + dz * mz
-                    r = s_item[3, m]
-                    disc[m - q0] = b * b - a * (mx * mx + my * my + mz * mz - r * r)
+                    disc[m - q0] = sphere_discriminant(
+                        ax, ay, az, dx, dy, dz, a, s_item[0, m], s_item[1, m], s_item[2, m],
+                        s_item[3, m],
+                    )[1]  # fmt: skip
                 for m in range(q0, q1):
                     if disc[m - q0] > 0.0:
                         v = sphere_chord(
@@ -703,9 +694,9 @@ def _segment_inside(
     nx, ny, nz = c_dims[0], c_dims[1], c_dims[2]
     pad = reach
     n_runs = 0
-    t0, t1 = _slab(ax, dx, org[0] - pad, org[0] + nx * c_cell[0] + pad, 0.0, 1.0)
-    t0, t1 = _slab(ay, dy, org[1] - pad, org[1] + ny * c_cell[1] + pad, t0, t1)
-    t0, t1 = _slab(az, dz, org[2] - pad, org[2] + nz * c_cell[2] + pad, t0, t1)
+    t0, t1 = slab_clip(ax, dx, org[0] - pad, org[0] + nx * c_cell[0] + pad, 0.0, 1.0)
+    t0, t1 = slab_clip(ay, dy, org[1] - pad, org[1] + ny * c_cell[1] + pad, t0, t1)
+    t0, t1 = slab_clip(az, dz, org[2] - pad, org[2] + nz * c_cell[2] + pad, t0, t1)
     if t0 > t1:
         return n
     # the nested slab walk of _collect, with reciprocals instead of divisions (their rounding,
@@ -790,58 +781,15 @@ def _inside_parallel(
 
 
 # --- clearance ---------------------------------------------------------------------------------
-@numba.njit(cache=True, inline="always")
-def _box_point_dist(px, py, pz, blo, bhi, k):
-    qx = min(max(px, blo[k, 0]), bhi[k, 0]) - px
-    qy = min(max(py, blo[k, 1]), bhi[k, 1]) - py
-    qz = min(max(pz, blo[k, 2]), bhi[k, 2]) - pz
-    return math.sqrt(qx * qx + qy * qy + qz * qz)
-
-
 @numba.njit(cache=True)
 def _seg_dist(ax, ay, az, dx, dy, dz, sc, sr, blo, bhi, o, iterations):
-    """Distance (>= 0) of segment to obstacle o's surface, as geometry.path_clearance."""
+    """Distance (>= 0) of the segment to obstacle o's surface, as geometry.path_clearance."""
     ns = sr.shape[0]
     if o < ns:
-        mx, my, mz = sc[o, 0] - ax, sc[o, 1] - ay, sc[o, 2] - az
         dd = dx * dx + dy * dy + dz * dz
-        t = (mx * dx + my * dy + mz * dz) / (dd if dd > 0 else 1.0)
-        t = min(max(t, 0.0), 1.0)
-        ex, ey, ez = mx - t * dx, my - t * dy, mz - t * dz
-        return max(math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o], 0.0)
-    k = o - ns
-    lo, hi = 0.0, 1.0
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(iterations):
-        m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
-        d1 = _box_point_dist(ax + m1 * dx, ay + m1 * dy, az + m1 * dz, blo, bhi, k)
-        d2 = _box_point_dist(ax + m2 * dx, ay + m2 * dy, az + m2 * dz, blo, bhi, k)
-        if d1 <= d2:
-            hi = m2
-        else:
-            lo = m1
-    t = 0.5 * (lo + hi)
-    return _box_point_dist(ax + t * dx, ay + t * dy, az + t * dz, blo, bhi, k)
-
-
-@numba.njit(cache=True, inline="always")
-def obstacle_signed_distance(px, py, pz, sc, sr, blo, bhi, o):
-    """Signed distance (m) of the point ``(px, py, pz)`` to obstacle ``o``: spheres first
-    (centres ``sc``, radii ``sr``), then boxes (corners ``blo``, ``bhi``); negative inside."""
-    ns = sr.shape[0]
-    if o < ns:
-        ex, ey, ez = px - sc[o, 0], py - sc[o, 1], pz - sc[o, 2]
-        return math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o]
-    k = o - ns
-    out2 = 0.0
-    qmax = -math.inf
-    for d in range(3):
-        p = px if d == 0 else (py if d == 1 else pz)
-        q = max(blo[k, d] - p, p - bhi[k, d])
-        qmax = max(qmax, q)
-        if q > 0.0:
-            out2 += q * q
-    return math.sqrt(out2) + min(qmax, 0.0)
+        c = sphere_clearance(ax, ay, az, dx, dy, dz, dd, sc[o, 0], sc[o, 1], sc[o, 2], sr[o])
+        return max(c, 0.0)
+    return segment_box_distance(ax, ay, az, dx, dy, dz, blo, bhi, o - ns, iterations)
 
 
 @numba.njit(cache=True)
@@ -982,11 +930,9 @@ def _nearest_spheres(W, sc, sr, blo, bhi, org, cell, dims, cstart, citems, big, 
                 o = buf[j]
                 if o >= ns:
                     continue
-                mx, my, mz = sc[o, 0] - ax, sc[o, 1] - ay, sc[o, 2] - az
-                t = (mx * dx + my * dy + mz * dz) / (dd if dd > 0 else 1.0)
-                t = min(max(t, 0.0), 1.0)
-                ex, ey, ez = mx - t * dx, my - t * dy, mz - t * dz
-                c = math.sqrt(ex * ex + ey * ey + ez * ez) - sr[o]
+                c = sphere_clearance(
+                    ax, ay, az, dx, dy, dz, dd, sc[o, 0], sc[o, 1], sc[o, 2], sr[o]
+                )
                 buf[m] = o
                 keys[m] = c
                 m += 1

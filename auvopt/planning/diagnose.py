@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auvopt.planning import geometry, hazards
+from auvopt.planning import distance, geometry, hazards
 from auvopt.planning.polish import polish
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x, segments_free
@@ -150,11 +150,10 @@ def _obstacle_parts(problem: AUVPathProblem, W: np.ndarray) -> list[Obstruction]
     """Length of the path inside each inflated obstacle (the parts of ``V_O``)."""
     A, B = W[:-1], W[1:]
     parts = []
-    sc, sr = problem.scenario.sphere_arrays(inflated=True)
-    blo, bhi = problem.scenario.box_arrays(inflated=True)
+    (sc, sr), (blo, bhi) = problem.obstacles.spheres, problem.obstacles.boxes
     for kind, count, measure in (
-        ("sphere", len(sr), lambda s: geometry.sphere_inside_length(A, B, sc[s], sr[s])),
-        ("box", len(blo), lambda s: geometry.box_inside_length(A, B, blo[s], bhi[s])),
+        ("sphere", len(sr), lambda s: distance.sphere_inside_length(A, B, sc[s], sr[s])),
+        ("box", len(blo), lambda s: distance.box_inside_length(A, B, blo[s], bhi[s])),
     ):
         for first in range(0, count, _OBSTACLE_CHUNK):
             inside = measure(slice(first, first + _OBSTACLE_CHUNK)).sum(axis=0)

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvopt.errors import InputError
+from auvopt.planning.distance import box_signed_distance
 from auvopt.planning.scenario import Box, Scenario, Sphere
 
 __all__ = [
@@ -513,11 +514,6 @@ def _segment_distances(points: np.ndarray, P: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points[:, None, :] - closest, axis=2).min(axis=1)
 
 
-def _box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Distance from the point ``p`` to each box ``(k, 3)`` (0 inside)."""
-    return np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0), axis=1)
-
-
 def _forest(rng, o: SceneOptions, start, goal, witness, boxes: bool):
     """``o.n_obstacles`` obstacles: spheres (all of them for a mix), a quarter boxes (pillars
     through the whole depth or mounds on the seabed) for a forest.
@@ -556,7 +552,7 @@ def _forest(rng, o: SceneOptions, start, goal, witness, boxes: bool):
         top = np.where(mound, rng.uniform(0.3, 0.7, k) * D, 0.0)
         lo = np.column_stack([xy, top])
         hi = np.column_stack([xy + foot, np.full(k, D)])
-        ok = np.minimum(*(_box_distance(p, lo - m, hi + m) for p in ends)) >= keep
+        ok = box_signed_distance(ends, lo - m, hi + m).min(axis=0) >= keep
         for lj, hj in zip(lo[ok], hi[ok], strict=True):
             if len(out_boxes) < n_box:
                 out_boxes.append(Box(tuple(_r(v) for v in lj), tuple(_r(v) for v in hj)))

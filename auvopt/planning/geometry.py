@@ -1,7 +1,8 @@
 """Path geometry of §3–4 in plain numpy: the readable reference implementation.
 
 Everything is vectorised over a population of paths and over segments and obstacles
-(broadcasting, no Python loop).  The fast compiled kernel in :mod:`auvopt.planning.kernel`
+(broadcasting, no Python loop); the per-obstacle formulas are those of
+:mod:`auvopt.planning.distance`.  The fast compiled kernel in :mod:`auvopt.planning.kernel`
 implements the same formulas and is tested against this module.
 
 Shapes: ``W`` is ``(N, n + 2, 3)`` — N paths of n + 2 waypoints (start and goal included),
@@ -14,15 +15,19 @@ from typing import NamedTuple
 
 import numpy as np
 
+from auvopt.planning.distance import (
+    box_inside_length,
+    segment_box_closest,
+    segment_sphere_clearance,
+    sphere_inside_length,
+)
+
 __all__ = [
     "FEASIBILITY_TOL",
     "PathTerms",
-    "box_inside_length",
     "path_clearance",
     "path_terms",
-    "segment_box_closest",
     "segment_angles",
-    "sphere_inside_length",
     "wrap_angle",
 ]
 
@@ -52,47 +57,6 @@ class PathTerms(NamedTuple):
 def wrap_angle(a):
     """Wrap angles into (-pi, pi]."""
     return a - 2.0 * np.pi * np.ceil((a - np.pi) / (2.0 * np.pi))
-
-
-def sphere_inside_length(A, B, centers, radii):
-    """Length of each segment ``A -> B`` inside each open sphere.
-
-    ``A``, ``B``: ``(..., 3)``; ``centers`` ``(k, 3)``, ``radii`` ``(k,)``.  Returns ``(..., k)``:
-    the chord of the segment clipped to the sphere (0 for a tangent or a miss).
-    """
-    D = (B - A)[..., None, :]
-    M = A[..., None, :] - centers
-    a = np.sum(D * D, axis=-1)
-    b = np.sum(D * M, axis=-1)
-    c = np.sum(M * M, axis=-1) - radii**2
-    disc = b * b - a * c
-    ok = (disc > 0.0) & (a > 0.0)
-    safe_a = np.where(ok, a, 1.0)
-    root = np.sqrt(np.where(ok, disc, 0.0))
-    t1 = np.clip((-b - root) / safe_a, 0.0, 1.0)
-    t2 = np.clip((-b + root) / safe_a, 0.0, 1.0)
-    return np.where(ok, (t2 - t1) * np.sqrt(a), 0.0)
-
-
-def box_inside_length(A, B, lower, upper):
-    """Length of each segment ``A -> B`` inside each open axis-aligned box (slab method).
-
-    ``A``, ``B``: ``(..., 3)``; ``lower``, ``upper`` ``(m, 3)``.  Returns ``(..., m)``.  A segment
-    lying in a face plane is outside the open box (length 0).
-    """
-    A = A[..., None, :]
-    D = (B[..., None, :] - A) + np.zeros_like(lower)
-    moving = D != 0.0
-    safe_d = np.where(moving, D, 1.0)
-    with np.errstate(over="ignore"):  # a subnormal component gives +-inf: the right limit
-        t_a = (lower - A) / safe_d
-        t_b = (upper - A) / safe_d
-    inside_slab = (A > lower) & (A < upper)
-    t_enter = np.where(moving, np.minimum(t_a, t_b), np.where(inside_slab, -np.inf, np.inf))
-    t_exit = np.where(moving, np.maximum(t_a, t_b), np.where(inside_slab, np.inf, -np.inf))
-    t0 = np.clip(np.max(t_enter, axis=-1), 0.0, 1.0)
-    t1 = np.clip(np.min(t_exit, axis=-1), 0.0, 1.0)
-    return np.maximum(t1 - t0, 0.0) * np.linalg.norm(D, axis=-1)
 
 
 def segment_angles(W):
@@ -137,9 +101,10 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
 
     0 when a path touches or enters an obstacle; ``inf`` without obstacles.  Sphere: exact
     point-segment distance minus the radius.  Box: the distance to a convex set along a segment
-    is convex in the segment parameter: :func:`segment_box_closest`.  Obstacles are taken in
-    chunks of ``CHUNK_ELEMENTS`` (segment, obstacle) pairs (bounded memory); the broad-phase
-    version is :meth:`auvopt.planning.broadphase.ObstacleGrid.path_clearance`.
+    is convex in the segment parameter (:func:`~auvopt.planning.distance.segment_box_closest`).
+    Obstacles are taken in chunks of ``CHUNK_ELEMENTS`` (segment, obstacle) pairs (bounded
+    memory); the broad-phase version is
+    :meth:`auvopt.planning.broadphase.ObstacleGrid.path_clearance`.
     """
     W = np.asarray(W, dtype=float)
     A, B = W[:, :-1], W[:, 1:]
@@ -147,40 +112,9 @@ def path_clearance(W, sphere_c, sphere_r, box_lo, box_hi, iterations: int = 60):
     # obstacles in chunks: temporaries of at most about CHUNK_ELEMENTS x 3 floats
     step = max(1, CHUNK_ELEMENTS // max(A.shape[0] * A.shape[1], 1))
     for k in range(0, len(sphere_r), step):
-        c, r = sphere_c[k : k + step], sphere_r[k : k + step]
-        D = (B - A)[..., None, :]
-        M = c - A[..., None, :]
-        dd = np.sum(D * D, axis=-1)
-        t = np.clip(np.sum(M * D, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-        dist = np.linalg.norm(M - t[..., None] * D, axis=-1) - r
+        dist = segment_sphere_clearance(A, B, sphere_c[k : k + step], sphere_r[k : k + step])
         best = np.minimum(best, np.maximum(dist, 0.0).min(axis=(-1, -2)))
     for k in range(0, len(box_lo), step):
         q, p = segment_box_closest(A, B, box_lo[k : k + step], box_hi[k : k + step], iterations)
         best = np.minimum(best, np.linalg.norm(q - p, axis=-1).min(axis=(-1, -2)))
     return best
-
-
-def segment_box_closest(A, B, lower, upper, iterations: int = 60):
-    """The point ``q`` of each segment ``A -> B`` closest to each box and the box point ``p``
-    nearest to it; ``A``, ``B`` ``(..., 3)``, boxes ``(m, 3)``; returns two ``(..., m, 3)``.
-
-    The distance to a convex set along a segment is convex in the segment parameter t, so a
-    vectorised golden-section search on [0, 1] finds its minimum (``iterations`` = 60 shrinks the
-    bracket by 0.618^60 ~ 3e-13).
-    """
-    A4, D4 = A[..., None, :], (B - A)[..., None, :]
-
-    def dist(t):
-        P = A4 + t[..., None] * D4
-        return np.linalg.norm(P - np.clip(P, lower, upper), axis=-1)
-
-    shape = A.shape[:-1] + (len(lower),)
-    a, b = np.zeros(shape), np.ones(shape)
-    g = (np.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(iterations):
-        m1, m2 = b - g * (b - a), a + g * (b - a)
-        left = dist(m1) <= dist(m2)
-        b = np.where(left, m2, b)
-        a = np.where(left, a, m1)
-    q = A4 + (0.5 * (a + b))[..., None] * D4
-    return q, np.clip(q, lower, upper)

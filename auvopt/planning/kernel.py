@@ -2,7 +2,7 @@
 
 The formulas are those of :mod:`auvopt.planning.geometry` (the numpy reference, which the tests
 compare this kernel against), written as one loop per path so that no temporary arrays are
-allocated; the inside lengths are the shared helpers of :mod:`auvopt.planning.narrowphase` (the
+allocated; the inside lengths are the shared chords of :mod:`auvopt.planning.distance` (the
 broad phase runs the same ones).  Compilation is cached on disk (``cache=True``), so only the
 very first import on a machine pays for it; :func:`warm_up` compiles eagerly.
 """
@@ -14,7 +14,7 @@ import math
 import numba
 import numpy as np
 
-from auvopt.planning.narrowphase import box_chord, sphere_chord
+from auvopt.planning.distance import box_chord, sphere_chord
 
 __all__ = ["evaluate_paths", "warm_up"]
 

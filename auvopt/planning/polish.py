@@ -67,9 +67,14 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from auvopt.planning.distance import (
+    box_inside_length,
+    segment_box_closest,
+    segment_sphere_clearance,
+)
 from auvopt.planning.effort import NLP_COUNTERS, nlp_equivalent_evals
 from auvopt.planning.feasibility import deb_better
-from auvopt.planning.geometry import FEASIBILITY_TOL, box_inside_length, segment_box_closest
+from auvopt.planning.geometry import FEASIBILITY_TOL
 from auvopt.planning.problem import AUVPathProblem, PathReport
 
 __all__ = [
@@ -212,8 +217,8 @@ def _build_nlp(
     n = problem.n_waypoints
     n_seg = n + 1
     w1, w2, _ = problem.weights
-    _, radii = problem._spheres
-    box_lo, _ = problem._boxes
+    _, radii = problem.obstacles.spheres
+    box_lo, _ = problem.obstacles.boxes
     n_boxes = len(box_lo)
 
     x = ca.SX.sym("x", 3 * n)
@@ -277,7 +282,7 @@ def _build_nlp(
             lbg += [corridor.xl[3 * i], corridor.xl[3 * i + 1]]
             ubg += [corridor.xu[3 * i], corridor.xu[3 * i + 1]]
 
-    hz = problem._hazards
+    hz = problem.obstacles.hazards
     if hz is not None:
         samples = [
             pts[s_idx] + (k / seabed_samples) * seg[s_idx]
@@ -383,7 +388,7 @@ def _box_planes(problem: AUVPathProblem, W: np.ndarray, slack: float) -> np.ndar
     side of a neighbouring box cannot block its repair; the other segments keep every box on
     their current side, so that the cut cannot move to them.
     """
-    lo, hi = problem._boxes
+    lo, hi = problem.obstacles.boxes
     if len(lo) == 0:
         return np.zeros(0)
     A, B = W[:-1], W[1:]
@@ -479,7 +484,7 @@ def _sphere_slots(problem: AUVPathProblem, W: np.ndarray, n_slots: int, slack: f
     "Nearest" is by clearance (distance from the segment to the centre minus the inflated
     radius) on the path ``W``; returns the flat parameter vector, ordered segment-major.
     """
-    centres, radii = problem._spheres
+    centres, radii = problem.obstacles.spheres
     if n_slots == 0:
         return np.zeros(0)
     if problem.grid is not None:  # broad phase: only the candidates near the path
@@ -487,12 +492,7 @@ def _sphere_slots(problem: AUVPathProblem, W: np.ndarray, n_slots: int, slack: f
         return np.concatenate(
             [centres[nearest], ((radii[nearest] + slack) ** 2)[..., None]], axis=-1
         ).reshape(-1)
-    A, B = W[:-1], W[1:]
-    D = (B - A)[:, None, :]
-    M = centres - A[:, None, :]
-    dd = np.sum(D * D, axis=-1)
-    t = np.clip(np.sum(M * D, axis=-1) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    clearance = np.linalg.norm(M - t[..., None] * D, axis=-1) - radii
+    clearance = segment_sphere_clearance(W[:-1], W[1:], centres, radii)
     nearest = np.argsort(clearance, axis=-1, kind="stable")[:, :n_slots]
     return np.concatenate(
         [centres[nearest], ((radii[nearest] + slack) ** 2)[..., None]], axis=-1
@@ -689,8 +689,8 @@ def _solve(
     )
     inset = np.minimum(boundary_margin, 0.25 * (problem.xu - problem.xl))
     xl, xu = problem.xl + inset, problem.xu - inset
-    if problem._hazards is not None:  # z >= min_depth (+ slack) on every waypoint
-        z_min = min(problem._hazards.min_depth + seabed_slack, xu[2])
+    if problem.obstacles.hazards is not None:  # z >= min_depth (+ slack) on every waypoint
+        z_min = min(problem.obstacles.hazards.min_depth + seabed_slack, xu[2])
         xl[2::3] = np.maximum(xl[2::3], z_min)
     x_in = np.clip(x0, xl, xu)
     input_report = problem.report(x0)

@@ -29,6 +29,7 @@ from pymoo.core.problem import Problem
 from auvopt.planning import broadphase as broadphase_mod
 from auvopt.planning import geometry, hazards, kernel
 from auvopt.planning.encoding import ENCODINGS, AbsoluteEncoding, CorridorEncoding
+from auvopt.planning.obstacles import Obstacles
 from auvopt.planning.plausibility import warn_implausible
 from auvopt.planning.scenario import Scenario, load_scenario
 from auvopt.planning.travel_time import travel_times
@@ -203,14 +204,13 @@ class AUVPathProblem(Problem):
         self.start = scenario.start_array
         self.goal = scenario.goal_array
         self.L_SE = float(np.linalg.norm(self.goal - self.start))
-        self._spheres = scenario.sphere_arrays(inflated=True)
-        self._boxes = scenario.box_arrays(inflated=True)
-        self._hazards = hazards.scenario_hazards(scenario)
+        self._obstacles = Obstacles.from_scenario(scenario)
         use_grid = broadphase == "grid" or (
             broadphase == "auto" and scenario.n_obstacles >= broadphase_mod.BROADPHASE_FROM
         )
         self.broadphase = "grid" if use_grid else "none"
-        self.grid = broadphase_mod.build_grid(*self._spheres, *self._boxes) if use_grid else None
+        ob = self.obstacles
+        self.grid = broadphase_mod.build_grid(*ob.spheres, *ob.boxes) if use_grid else None
         n = scenario.n_waypoints
         if encoding == "absolute":
             self.encoding = AbsoluteEncoding(scenario, n)
@@ -224,10 +224,17 @@ class AUVPathProblem(Problem):
         super().__init__(
             n_var=3 * n,
             n_obj=n_obj,
-            n_ieq_constr=0 if form == "penalty" else (3 if self._hazards is None else 5),
+            n_ieq_constr=0 if form == "penalty" else (3 if self.obstacles.hazards is None else 5),
             xl=self.encoding.xl,
             xu=self.encoding.xu,
         )
+
+    @property
+    def obstacles(self) -> Obstacles:
+        """The inflated spheres and boxes and the surface / seabed hazards this problem scores
+        against (:class:`~auvopt.planning.obstacles.Obstacles`, read-only, derived from the
+        scenario once)."""
+        return self._obstacles
 
     # --- encoding (§3) ------------------------------------------------------------------
     def decode_population(self, X) -> np.ndarray:
@@ -280,7 +287,7 @@ class AUVPathProblem(Problem):
     def terms(self, X) -> dict[str, np.ndarray]:
         """Every §4 term for a population ``X`` ``(N, 3n)``, each an ``(N,)`` array."""
         W = self.decode_population(X)
-        (sc, sr), (blo, bhi) = self._spheres, self._boxes
+        (sc, sr), (blo, bhi) = self.obstacles.spheres, self.obstacles.boxes
         psi_max, theta_max = self.scenario.max_turn, self.scenario.max_pitch
         if self.backend == "numba" and self.grid is not None:
             length, F2, inside, v_psi, v_theta = self.grid.path_terms(W, psi_max, theta_max).T
@@ -296,8 +303,8 @@ class AUVPathProblem(Problem):
         V_O = inside / self.L_SE
         V = V_O + v_psi + v_theta
         V_D = V_A = np.zeros_like(V)
-        if self._hazards is not None:  # scenes without the hazards score as before
-            hz = hazards.path_hazards(W, self._hazards, self.backend) / self.L_SE
+        if self.obstacles.hazards is not None:  # scenes without the hazards score as before
+            hz = hazards.path_hazards(W, self.obstacles.hazards, self.backend) / self.L_SE
             V_D, V_A = hz[:, 0], hz[:, 1]
             V = V + V_D + V_A
         extra = {}
@@ -341,14 +348,15 @@ class AUVPathProblem(Problem):
         if self.grid is not None:
             return self.grid.segment_inside_length(A, B)
         W = np.stack([A, B, B], axis=1)  # a zero-length second segment adds exactly 0
-        return kernel.evaluate_paths(W, *self._spheres, *self._boxes, 1.0, 1.0)[:, 2]
+        ob = self.obstacles
+        return kernel.evaluate_paths(W, *ob.spheres, *ob.boxes, 1.0, 1.0)[:, 2]
 
     def clearances(self, X) -> np.ndarray:
         """Smallest distance (m) from each path to an inflated obstacle surface, ``(N,)``."""
         W = self.decode_population(X)
         if self.grid is not None:
             return self.grid.path_clearance(W)
-        return geometry.path_clearance(W, *self._spheres, *self._boxes)
+        return geometry.path_clearance(W, *self.obstacles.spheres, *self.obstacles.boxes)
 
     def _evaluate(self, x, out, *args, **kwargs):
         t = self.terms(x)
@@ -356,7 +364,7 @@ class AUVPathProblem(Problem):
             out["F"] = t["penalty"][:, None]
             return
         G = np.column_stack([t["V_O"] + t.get("V_C", 0.0), t["V_psi"], t["V_theta"]])
-        if self._hazards is not None:
+        if self.obstacles.hazards is not None:
             G = np.column_stack([G, t["V_depth"], t["V_altitude"]])
         # one feasibility tolerance everywhere: within it, pymoo must see a feasible point too
         out["G"] = np.where(t["feasible"][:, None], 0.0, G)

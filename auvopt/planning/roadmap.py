@@ -213,8 +213,8 @@ def segments_free(problem, A, B, extra=None, pitch: bool = False) -> np.ndarray:
     if pitch:
         free &= pitch_ok(A, B, problem.scenario.max_pitch)
     free &= _inside_length(problem, A, B, extra) <= 0.0
-    if problem._hazards is not None:
-        free &= hazards.hazard_lengths(A, B, *problem._hazards).sum(axis=1) <= 0.0
+    if problem.obstacles.hazards is not None:
+        free &= hazards.hazard_lengths(A, B, *problem.obstacles.hazards).sum(axis=1) <= 0.0
     return free
 
 
@@ -242,7 +242,7 @@ class _MotionCheck:
         theta = problem.scenario.max_pitch
         self.slope = math.tan(theta) * (1 + 1e-12) if pitch and theta < 0.5 * math.pi else None
         self.W = np.zeros((1, 3, 3))  # A, B, B: a zero-length second segment adds exactly 0
-        centres, radii = problem._spheres
+        centres, radii = problem.obstacles.spheres
         self.extra = None
         if extra is not None and len(extra[1]):
             if problem.grid is None:
@@ -250,7 +250,7 @@ class _MotionCheck:
                 radii = np.concatenate([radii, extra[1]])
             else:
                 self.extra = (extra[0], extra[1], np.empty((0, 3)), np.empty((0, 3)))
-        self.obstacles = (centres, radii, *problem._boxes)
+        self.obstacles = (centres, radii, *problem.obstacles.boxes)
 
     def __call__(self, a, b, pitch: bool = True) -> bool:
         self.calls += 1
@@ -274,7 +274,7 @@ class _MotionCheck:
                 inside += kernel.evaluate_paths(W, *self.extra, 1.0, 1.0)[0, 2]
         if inside > 0.0:
             return False
-        hz = self.problem._hazards
+        hz = self.problem.obstacles.hazards
         return hz is None or bool(hazards.hazard_lengths(W[0, 0], W[0, 1], *hz).sum() <= 0.0)
 
     def point(self, p) -> bool:

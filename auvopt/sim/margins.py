@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid, obstacle_signed_distance
+from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
+from auvopt.planning.distance import obstacle_signed_distance
 
 __all__ = [
     "HAZARDS",

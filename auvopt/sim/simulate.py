@@ -11,6 +11,7 @@ import numpy as np
 from auvopt.errors import InputError
 from auvopt.guidance.lookahead import segment_angles
 from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
+from auvopt.planning.distance import box_signed_distance, sphere_signed_distance
 from auvopt.sim.integrator import N_Z, OUTPUT_NAMES, closed_loop
 from auvopt.sim.margins import margin_checks, obstacle_distances
 from auvopt.sim.noise import SensorNoise, SensorNoiseError, noise_generator
@@ -123,14 +124,10 @@ def obstacle_clearance(points: np.ndarray, scenario) -> float:
     best = math.inf
     centres, radii = scenario.sphere_arrays(inflated=False)
     if len(radii):
-        d = np.linalg.norm(P[:, None, :] - centres[None], axis=-1) - radii
-        best = min(best, float(d.min()))
+        best = min(best, float(sphere_signed_distance(P, centres, radii).min()))
     lo, hi = scenario.box_arrays(inflated=False)
     if len(lo):
-        q = np.maximum(lo[None] - P[:, None, :], P[:, None, :] - hi[None])
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=-1)
-        inside = np.minimum(q.max(axis=-1), 0.0)
-        best = min(best, float((outside + inside).min()))
+        best = min(best, float(box_signed_distance(P, lo, hi).min()))
     return best
 
 

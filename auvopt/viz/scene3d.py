@@ -25,12 +25,14 @@ import plotly.graph_objects as go
 from matplotlib.ticker import MaxNLocator
 
 from auvopt.experiments.styles import path_style
-from auvopt.planning.geometry import (
+from auvopt.planning.distance import (
+    box_face_offsets,
     box_inside_length,
-    segment_angles,
+    box_signed_distance,
     sphere_inside_length,
-    wrap_angle,
+    sphere_signed_distance,
 )
+from auvopt.planning.geometry import segment_angles, wrap_angle
 from auvopt.planning.scenario import Scenario, load_scenario
 from auvopt.viz.plotlyjs import plotlyjs_for
 
@@ -289,25 +291,24 @@ def nearest_obstacle_points(points: np.ndarray, sc: Scenario):
     near = np.full(P.shape, np.nan)
     c, r = sc.sphere_arrays(inflated=False)
     if len(r):
-        D = P[:, None, :] - c[None]
-        norm = np.linalg.norm(D, axis=-1)
-        d = norm - r
+        d = sphere_signed_distance(P, c, r)
         k = np.argmin(d, axis=1)
         rows = np.arange(len(P))
-        unit = D[rows, k] / np.where(norm[rows, k] > 0, norm[rows, k], 1.0)[:, None]
+        D = P - c[k]
+        norm = np.linalg.norm(D, axis=-1)
+        unit = D / np.where(norm > 0, norm, 1.0)[:, None]
         dist = d[rows, k]
         near = c[k] + r[k][:, None] * unit
     lo, hi = sc.box_arrays(inflated=False)
     if len(lo):
-        q = np.maximum(lo[None] - P[:, None, :], P[:, None, :] - hi[None])
-        d = np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
+        d = box_signed_distance(P, lo, hi)
         k = np.argmin(d, axis=1)
         rows = np.arange(len(P))
         db = d[rows, k]
         clipped = np.clip(P, lo[k], hi[k])
         inside = db < 0
         if inside.any():  # push the point out through the nearest face
-            qk = q[rows, k]
+            qk = box_face_offsets(P, lo, hi)[rows, k]
             axis = np.argmax(qk, axis=1)
             to_lo = P[rows, axis] - lo[k][rows, axis] < hi[k][rows, axis] - P[rows, axis]
             face = np.where(to_lo, lo[k][rows, axis], hi[k][rows, axis])

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from auvopt import AUVPathProblem, load_scenario
 from auvopt.benchmarks.scenes import random_sphere_scene
-from auvopt.planning import broadphase, geometry, kernel, threads
+from auvopt.planning import broadphase, distance, geometry, kernel, threads
 from auvopt.planning.broadphase import BROADPHASE_FROM, build_grid
 from auvopt.planning.scenario import shipped_scenarios
 
@@ -67,7 +67,7 @@ def test_segments_along_cell_faces_and_through_corners():
     A = np.array([[0.5, 0.5, -1.0], [0.0, 0.0, 0.0], [0.5, -1, 0.5], [1.0, 1.0, 1.0], [0, 0, 0]])
     B = np.array([[0.5, 0.5, 11.0], [9.0, 9.0, 9.0], [0.5, 11, 0.5], [1.0, 1.0, 9.0], [1, 1, 1]])
     got = grid.segment_inside_length(A, B)
-    ref = geometry.box_inside_length(A, B, lo, hi).sum(-1)
+    ref = distance.box_inside_length(A, B, lo, hi).sum(-1)
     np.testing.assert_allclose(got, ref, atol=1e-12)
     assert got[0] == pytest.approx(5.0) and got[2] == pytest.approx(5.0)
     assert got[4] == pytest.approx(np.sqrt(3.0))
@@ -199,8 +199,8 @@ def test_problem_segment_batch_query(mode):
     rng = np.random.default_rng(8)
     A = rng.uniform(p.scenario.lower_array, p.scenario.upper_array, (500, 3))
     B = A + rng.normal(0, 60, (500, 3))
-    c, r = p._spheres
-    ref = geometry.sphere_inside_length(A, B, c, r).sum(-1)
+    c, r = p.obstacles.spheres
+    ref = distance.sphere_inside_length(A, B, c, r).sum(-1)
     got = p.segment_inside_length(A, B)
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-10)
     assert (got > 0).any() and (got == 0).any()  # both kinds of segment occur

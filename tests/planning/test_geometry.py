@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from auvopt.planning import geometry, kernel
+from auvopt.planning import distance, geometry, kernel
 
 N_SAMPLES = 100_000
 coord = st.floats(-50, 50, allow_nan=False, allow_infinity=False)
@@ -33,7 +33,7 @@ def kernel_inside(A, B, sc, sr, blo, bhi):
 @settings(max_examples=150, deadline=None)
 @given(A=point, B=point, c=point, r=radius)
 def test_sphere_inside_length_matches_sampling(A, B, c, r):
-    exact = geometry.sphere_inside_length(A[None], B[None], c[None], np.array([r]))[0, 0]
+    exact = distance.sphere_inside_length(A[None], B[None], c[None], np.array([r]))[0, 0]
     dense = sampled_inside(A, B, lambda P: np.linalg.norm(P - c, axis=1) < r)
     assert abs(exact - dense) <= tol(A, B)
     k = kernel_inside(A, B, c[None], np.array([r]), np.zeros((0, 3)), np.zeros((0, 3)))
@@ -44,7 +44,7 @@ def test_sphere_inside_length_matches_sampling(A, B, c, r):
 @given(A=point, B=point, lo=point, size=st.tuples(radius, radius, radius).map(np.array))
 def test_box_inside_length_matches_sampling(A, B, lo, size):
     hi = lo + size
-    exact = geometry.box_inside_length(A[None], B[None], lo[None], hi[None])[0, 0]
+    exact = distance.box_inside_length(A[None], B[None], lo[None], hi[None])[0, 0]
     dense = sampled_inside(A, B, lambda P: np.all((P > lo) & (P < hi), axis=1))
     assert abs(exact - dense) <= tol(A, B)
     k = kernel_inside(A, B, np.zeros((0, 3)), np.zeros(0), lo[None], hi[None])
@@ -61,7 +61,7 @@ def test_segment_tangent_to_sphere_has_zero_length(c, r, u, v, s, e):
     assume(np.linalg.norm(d) > 1e-3)
     d /= np.linalg.norm(d)
     A, B = c + r * n + s * r * d, c + r * n + (s + e) * r * d
-    got = geometry.sphere_inside_length(A[None], B[None], c[None], np.array([r]))[0, 0]
+    got = distance.sphere_inside_length(A[None], B[None], c[None], np.array([r]))[0, 0]
     assert got <= 1e-6 * r
 
 
@@ -86,7 +86,7 @@ def test_segment_parallel_to_box_face(lo, size, f, g, axis, a, b):
     lo_ab, hi_ab = min(a, b), max(a, b)
     strictly_inside = all(lo[k] < A[k] < hi[k] for k in others)  # as stored in floats
     want = max(0.0, min(hi_ab, 1) - max(lo_ab, 0)) * size[axis] if strictly_inside else 0.0
-    got = geometry.box_inside_length(A[None], B[None], lo[None], hi[None])[0, 0]
+    got = distance.box_inside_length(A[None], B[None], lo[None], hi[None])[0, 0]
     assert math.isclose(got, want, rel_tol=1e-9, abs_tol=1e-9)
     k = kernel_inside(A, B, np.zeros((0, 3)), np.zeros(0), lo[None], hi[None])
     assert math.isclose(k, want, rel_tol=1e-9, abs_tol=1e-9)
@@ -95,13 +95,13 @@ def test_segment_parallel_to_box_face(lo, size, f, g, axis, a, b):
 def test_segment_starting_or_ending_inside():
     c, r = np.zeros(3), 10.0
     A, B = np.zeros(3), np.array([20.0, 0, 0])
-    s = geometry.sphere_inside_length
+    s = distance.sphere_inside_length
     assert math.isclose(s(A[None], B[None], c[None], np.array([r]))[0, 0], 10.0)
     assert math.isclose(s(B[None], A[None], c[None], np.array([r]))[0, 0], 10.0)
     inside_only = s(np.array([[1.0, 0, 0]]), np.array([[2.0, 1, 0]]), c[None], np.array([r]))
     assert math.isclose(inside_only[0, 0], math.sqrt(2))
     lo, hi = np.array([[-1.0, -1, -1]]), np.array([[1.0, 1, 1]])
-    got = geometry.box_inside_length(np.zeros((1, 3)), np.array([[3.0, 3, 0]]), lo, hi)
+    got = distance.box_inside_length(np.zeros((1, 3)), np.array([[3.0, 3, 0]]), lo, hi)
     assert math.isclose(got[0, 0], math.sqrt(2))
 
 

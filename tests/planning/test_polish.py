@@ -36,7 +36,7 @@ def _inside_obstacle(problem, x, samples=4000):
     W = problem.decode(x)
     t = np.linspace(0.0, 1.0, samples)[:, None, None]
     P = (W[:-1][None] + t * (W[1:] - W[:-1])[None]).reshape(-1, 3)
-    (c, r), (lo, hi) = problem._spheres, problem._boxes
+    (c, r), (lo, hi) = problem.obstacles.spheres, problem.obstacles.boxes
     in_sphere = (np.linalg.norm(P[:, None] - c[None], axis=-1) < r).any()
     in_box = ((P[:, None] > lo) & (P[:, None] < hi)).all(axis=-1).any()
     return bool(in_sphere or in_box)

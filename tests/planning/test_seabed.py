@@ -277,7 +277,9 @@ def test_scenes_without_the_keys_score_exactly_as_before(name):
         out = {}
         p._evaluate(X, out)
         W = p.decode_population(X)
-        raw = kernel.evaluate_paths(W, *p._spheres, *p._boxes, s.max_turn, s.max_pitch)
+        raw = kernel.evaluate_paths(
+            W, *p.obstacles.spheres, *p.obstacles.boxes, s.max_turn, s.max_pitch
+        )
         length, F2, inside, v_psi, v_theta = raw.T
         V = inside / p.L_SE + v_psi + v_theta
         feas = V <= geometry.FEASIBILITY_TOL

@@ -38,6 +38,7 @@ _EXPORTS = {
     "load_scenario": "auvopt.planning.scenario",
     "shipped_scenarios": "auvopt.planning.scenario",
     "OMPLPlanner": "auvopt.algorithms.ompl_planner",
+    "Obstacles": "auvopt.planning.obstacles",
     "PathReport": "auvopt.planning.problem",
     "polish": "auvopt.planning.polish",
     "diagnose": "auvopt.planning.diagnose",
@@ -116,6 +117,7 @@ __all__ = [
     "SCENARIO_KEYS",
     "shipped_scenarios",
     "OMPLPlanner",
+    "Obstacles",
     "PathReport",
     "polish",
     "diagnose",
@@ -206,6 +208,7 @@ if TYPE_CHECKING:
     from auvopt.planning.flow_plan import FlowPlan, flow_plan
     from auvopt.planning.frame import GeoFrame
     from auvopt.planning.generate import SceneOptions, generate_scene
+    from auvopt.planning.obstacles import Obstacles
     from auvopt.planning.polish import PolishResult, polish
     from auvopt.planning.problem import AUVPathProblem, PathReport
     from auvopt.planning.roadmap import (

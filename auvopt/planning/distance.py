@@ -28,6 +28,7 @@ import numpy as np
 
 __all__ = [
     "box_chord",
+    "box_face_margins",
     "box_face_offsets",
     "box_inside_length",
     "box_point_distance",
@@ -257,6 +258,14 @@ def box_face_offsets(P, lower, upper):
     """
     P = P[..., None, :]
     return np.maximum(lower - P, P - upper)
+
+
+def box_face_margins(P, lower, upper):
+    """Per point ``P`` ``(..., 3)`` and box ``(m, 3)``, how far the point lies beyond each of the
+    six face planes, ``[lo − p, p − hi]`` (m, positive outside that face), ``(..., m, 6)``: face
+    ``a`` is "coordinate a <= lo_a", face ``3 + a`` "coordinate a >= hi_a"."""
+    P = P[..., None, :]
+    return np.concatenate([lower - P, P - upper], axis=-1)
 
 
 def box_signed_distance(P, lower, upper):

@@ -68,6 +68,7 @@ import casadi as ca
 import numpy as np
 
 from auvopt.planning.distance import (
+    box_face_margins,
     box_inside_length,
     segment_box_closest,
     segment_sphere_clearance,
@@ -394,8 +395,7 @@ def _box_planes(problem: AUVPathProblem, W: np.ndarray, slack: float) -> np.ndar
     A, B = W[:-1], W[1:]
     space_lo, space_hi = problem.scenario.lower_array, problem.scenario.upper_array
     # signed distance of each endpoint beyond each of the 6 faces: (s, m, 2 endpoints, 6 faces)
-    E = np.stack([A, B], axis=1)[:, None, :, :]
-    beyond = np.concatenate([lo[None, :, None] - E, E - hi[None, :, None]], axis=-1)
+    beyond = box_face_margins(np.stack([A, B], axis=1), lo, hi).swapaxes(1, 2)
     # a face is usable only if the space leaves room beyond it; fixed endpoints can't move
     room = np.concatenate([lo - slack > space_lo, hi + slack < space_hi], axis=-1)[None]
     margin = np.where(room, beyond.min(axis=2), -np.inf)

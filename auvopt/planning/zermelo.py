@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from auvopt.planning.distance import box_face_margins
 from auvopt.planning.flow_numba import field_arrays, sample_point
 from auvopt.planning.travel_time import travel_times
 from auvopt.vehicle.library import cruise_speed, energy_params
@@ -275,10 +276,7 @@ def _box_planes(P, lo, hi):
     of the interval clear best (largest worst-end margin)."""
     A, B = P[:-1], P[1:]  # (n, 3)
 
-    def margins(X):  # beyond each of the 6 faces, (n, nb, 6)
-        return np.concatenate([lo[None] - X[:, None], X[:, None] - hi[None]], axis=-1)
-
-    m = np.minimum(margins(A), margins(B))
+    m = np.minimum(box_face_margins(A, lo, hi), box_face_margins(B, lo, hi))  # (n, nb, 6)
     face = np.argmax(m, axis=-1)  # (n, nb)
     axis = face % 3
     sign = np.where(face < 3, -1.0, 1.0)

@@ -2,7 +2,8 @@
 
 The same quantities as :func:`auvopt.sim.simulate.polyline_offsets` (nearest point of the
 planned polyline, split into horizontal and vertical offsets), :func:`obstacle_clearance` (the
-signed distance to the non-inflated spheres and boxes) and the containment in the space, in one
+signed distance to the non-inflated spheres and boxes, by the formulas of
+:mod:`auvopt.planning.distance`) and the containment in the space, in one
 loop over the samples without temporary arrays — the batched Monte Carlo evaluates thousands of
 flights of ~9 000 samples each.  Tests compare it with the numpy functions.
 """
@@ -13,6 +14,8 @@ import math
 
 import numba
 import numpy as np
+
+from auvopt.planning.distance import point_box_signed_distance, point_sphere_signed_distance
 
 __all__ = ["flight_metrics"]
 
@@ -48,15 +51,13 @@ def _metrics(X, W, sc, sr, blo, bhi, lo, hi):
         ct_max = max(ct_max, h)
         v_max = max(v_max, v)
         for k in range(sc.shape[0]):
-            ex, ey, ez = px - sc[k, 0], py - sc[k, 1], pz - sc[k, 2]
-            clear = min(clear, math.sqrt(ex * ex + ey * ey + ez * ez) - sr[k])
+            d = point_sphere_signed_distance(px, py, pz, sc[k, 0], sc[k, 1], sc[k, 2], sr[k])
+            clear = min(clear, d)
         for k in range(blo.shape[0]):
-            qx = max(blo[k, 0] - px, px - bhi[k, 0])
-            qy = max(blo[k, 1] - py, py - bhi[k, 1])
-            qz = max(blo[k, 2] - pz, pz - bhi[k, 2])
-            mx, my, mz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
-            outside = math.sqrt(mx * mx + my * my + mz * mz)
-            clear = min(clear, outside + min(max(qx, max(qy, qz)), 0.0))
+            d = point_box_signed_distance(
+                px, py, pz, blo[k, 0], blo[k, 1], blo[k, 2], bhi[k, 0], bhi[k, 1], bhi[k, 2]
+            )
+            clear = min(clear, d)
         if not (lo[0] <= px <= hi[0] and lo[1] <= py <= hi[1] and lo[2] <= pz <= hi[2]):
             inside = False
     return math.sqrt(ct_sq / n), ct_max, math.sqrt(v_sq / n), v_max, clear, inside

@@ -42,7 +42,7 @@ from auvopt.planning.distance import (
     sphere_clearance,
     sphere_discriminant,
 )
-from auvopt.planning.kernel import path_row
+from auvopt.planning.kernel import path_row, read_only
 from auvopt.planning.prefetch import prefetch
 from auvopt.planning.threads import work_stealing
 
@@ -362,10 +362,10 @@ def build_grid(
     cell, each over a few cells — enlarged if needed so there are at most
     ``MAX_CELLS_PER_OBSTACLE * K`` cells.
     """
-    sc = np.ascontiguousarray(sphere_c, dtype=np.float64).reshape(-1, 3)
-    sr = np.ascontiguousarray(sphere_r, dtype=np.float64).reshape(-1)
-    blo = np.ascontiguousarray(box_lo, dtype=np.float64).reshape(-1, 3)
-    bhi = np.ascontiguousarray(box_hi, dtype=np.float64).reshape(-1, 3)
+    sc = read_only(np.reshape(sphere_c, (-1, 3)))  # read-only: one compiled specialisation
+    sr = read_only(np.reshape(sphere_r, -1))
+    blo = read_only(np.reshape(box_lo, (-1, 3)))
+    bhi = read_only(np.reshape(box_hi, (-1, 3)))
     lo, hi = _aabbs(sc, sr, blo, bhi)
     K = len(lo)
     if K == 0:

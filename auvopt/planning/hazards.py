@@ -28,6 +28,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from auvopt.planning.kernel import read_only
 from auvopt.planning.seabed import Seabed
 
 __all__ = [
@@ -259,7 +260,16 @@ def hazard_lengths(A, B, gx, gy, gd, min_depth, min_altitude) -> np.ndarray:
     B = np.ascontiguousarray(B, dtype=np.float64).reshape(-1, 3)
     out = np.empty((A.shape[0], 2))
     fn = _segments_parallel if A.shape[0] >= PARALLEL_FROM else _segments_serial
-    fn(A, B, gx, gy, gd, float(min_depth), float(min_altitude), out)
+    fn(
+        A,
+        B,
+        read_only(gx),
+        read_only(gy),
+        read_only(gd),
+        float(min_depth),
+        float(min_altitude),
+        out,
+    )
     return out
 
 
@@ -292,6 +302,6 @@ def segment_hazard_length(A, B, scenario) -> np.ndarray:
 def warm_up() -> None:
     """Compile (or load from the on-disk cache) both kernels."""
     A, B = np.zeros((1, 3)), np.ones((1, 3))
-    g, d, out = np.array([0.0, 1.0]), np.ones((2, 2)), np.empty((1, 2))
+    g, d, out = read_only([0.0, 1.0]), read_only(np.ones((2, 2))), np.empty((1, 2))
     _segments_serial(A, B, g, g, d, 0.5, 0.5, out)
     _segments_parallel(A, B, g, g, d, 0.5, 0.5, out)

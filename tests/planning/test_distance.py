@@ -139,9 +139,12 @@ def test_numba_chords_equal_the_numpy_inside_lengths(A, B, c, r, lo, s):
     )
 
 
-def test_box_face_offsets_hand_case():
-    q = distance.box_face_offsets(np.array([[3.0, 0.5, -2.0]]), np.zeros((1, 3)), np.ones((1, 3)))
-    np.testing.assert_array_equal(q, [[[2.0, -0.5, 2.0]]])
+def test_box_face_offsets_and_margins_hand_case():
+    P, lo, hi = np.array([[3.0, 0.5, -2.0]]), np.zeros((1, 3)), np.ones((1, 3))
+    np.testing.assert_array_equal(distance.box_face_offsets(P, lo, hi), [[[2.0, -0.5, 2.0]]])
+    # beyond "x <= 0", "y <= 0", "z <= 0", then "x >= 1", "y >= 1", "z >= 1"
+    margins = distance.box_face_margins(P, lo, hi)
+    np.testing.assert_array_equal(margins, [[[-3.0, -0.5, 2.0, 2.0, -0.5, -3.0]]])
 
 
 # --- the problem's public obstacle object -------------------------------------------------------

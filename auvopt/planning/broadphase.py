@@ -42,7 +42,7 @@ from auvopt.planning.distance import (
     sphere_clearance,
     sphere_discriminant,
 )
-from auvopt.planning.kernel import path_row, read_only
+from auvopt.planning.kernel import path_row
 from auvopt.planning.prefetch import prefetch
 from auvopt.planning.threads import work_stealing
 
@@ -362,10 +362,11 @@ def build_grid(
     cell, each over a few cells — enlarged if needed so there are at most
     ``MAX_CELLS_PER_OBSTACLE * K`` cells.
     """
-    sc = read_only(np.reshape(sphere_c, (-1, 3)))  # read-only: one compiled specialisation
-    sr = read_only(np.reshape(sphere_r, -1))
-    blo = read_only(np.reshape(box_lo, (-1, 3)))
-    bhi = read_only(np.reshape(box_hi, (-1, 3)))
+    # writable arrays (a copy of read-only ones): the one specialisation warm_up compiles
+    sc = _writable(sphere_c).reshape(-1, 3)
+    sr = _writable(sphere_r).reshape(-1)
+    blo = _writable(box_lo).reshape(-1, 3)
+    bhi = _writable(box_hi).reshape(-1, 3)
     lo, hi = _aabbs(sc, sr, blo, bhi)
     K = len(lo)
     if K == 0:
@@ -395,6 +396,11 @@ def build_grid(
         sc, sr, blo, bhi, org, cell, dims, start, items, big,
         *_tiers(sc, sr, blo, bhi, org, ext, start, items, big, centre_size),
     )  # fmt: skip
+
+
+def _writable(a) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()
 
 
 def _half(sc, sr, blo, bhi):

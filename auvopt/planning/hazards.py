@@ -260,16 +260,7 @@ def hazard_lengths(A, B, gx, gy, gd, min_depth, min_altitude) -> np.ndarray:
     B = np.ascontiguousarray(B, dtype=np.float64).reshape(-1, 3)
     out = np.empty((A.shape[0], 2))
     fn = _segments_parallel if A.shape[0] >= PARALLEL_FROM else _segments_serial
-    fn(
-        A,
-        B,
-        read_only(gx),
-        read_only(gy),
-        read_only(gd),
-        float(min_depth),
-        float(min_altitude),
-        out,
-    )
+    fn(A, B, gx, gy, gd, float(min_depth), float(min_altitude), out)
     return out
 
 
@@ -300,8 +291,10 @@ def segment_hazard_length(A, B, scenario) -> np.ndarray:
 
 
 def warm_up() -> None:
-    """Compile (or load from the on-disk cache) both kernels."""
+    """Compile (or load from the on-disk cache) both kernels, for writable seabed grids and for
+    read-only ones (the problem's :class:`~auvopt.planning.obstacles.Obstacles`)."""
     A, B = np.zeros((1, 3)), np.ones((1, 3))
-    g, d, out = read_only([0.0, 1.0]), read_only(np.ones((2, 2))), np.empty((1, 2))
-    _segments_serial(A, B, g, g, d, 0.5, 0.5, out)
-    _segments_parallel(A, B, g, g, d, 0.5, 0.5, out)
+    g, d, out = np.array([0.0, 1.0]), np.ones((2, 2)), np.empty((1, 2))
+    for gg, dd in ((g, d), (read_only(g), read_only(d))):
+        _segments_serial(A, B, gg, gg, dd, 0.5, 0.5, out)
+        _segments_parallel(A, B, gg, gg, dd, 0.5, 0.5, out)

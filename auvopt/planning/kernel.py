@@ -98,9 +98,9 @@ serially, where thread start-up would cost more than it saves."""
 def read_only(a) -> np.ndarray:
     """A read-only, C-contiguous float64 view of ``a`` (a copy only if ``a`` is not one already).
 
-    The compiled kernels take their obstacle arrays read-only, whoever hands them in (the problem's
-    read-only :class:`~auvopt.planning.obstacles.Obstacles`, a scenario's fresh arrays), so numba
-    compiles one specialisation, the one :func:`warm_up` loads before any timed stage."""
+    Numba compiles a kernel once for writable and once for read-only arrays (the problem's
+    :class:`~auvopt.planning.obstacles.Obstacles`); :func:`warm_up` uses this to load both before
+    any timed stage."""
     v = np.ascontiguousarray(a, dtype=np.float64).view()
     v.setflags(write=False)
     return v
@@ -115,16 +115,16 @@ def evaluate_paths(W, sphere_c, sphere_r, box_lo, box_hi, psi_max, theta_max) ->
     W = np.ascontiguousarray(W, dtype=np.float64)
     out = np.empty((W.shape[0], 5))
     fn = _paths_parallel if W.shape[0] >= PARALLEL_FROM else _paths_serial
-    obstacles = (read_only(sphere_c), read_only(sphere_r), read_only(box_lo), read_only(box_hi))
-    fn(W, *obstacles, float(psi_max), float(theta_max), out)
+    fn(W, sphere_c, sphere_r, box_lo, box_hi, float(psi_max), float(theta_max), out)
     return out
 
 
 def warm_up() -> None:
-    """Compile (or load from the on-disk cache) both kernels."""
+    """Compile (or load from the on-disk cache) both kernels, for writable obstacle arrays and for
+    read-only ones (:func:`read_only`)."""
     W = np.array([[[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 0.0, 1.0]]])
-    c, r = read_only(np.zeros((1, 3))), read_only(np.ones(1))
-    lo, hi = read_only(np.zeros((1, 3))), read_only(np.ones((1, 3)))
+    obstacles = (np.zeros((1, 3)), np.ones(1), np.zeros((1, 3)), np.ones((1, 3)))
     out = np.empty((1, 5))
-    _paths_serial(W, c, r, lo, hi, 1.0, 1.0, out)
-    _paths_parallel(W, c, r, lo, hi, 1.0, 1.0, out)
+    for arrays in (obstacles, tuple(read_only(a) for a in obstacles)):
+        _paths_serial(W, *arrays, 1.0, 1.0, out)
+        _paths_parallel(W, *arrays, 1.0, 1.0, out)

@@ -250,7 +250,8 @@ class _MotionCheck:
                 radii = np.concatenate([radii, extra[1]])
             else:
                 self.extra = (extra[0], extra[1], np.empty((0, 3)), np.empty((0, 3)))
-        self.obstacles = (centres, radii, *problem.obstacles.boxes)
+        # writable copies: numba dispatches on them fastest, and warm_up compiled that kernel
+        self.obstacles = tuple(np.array(a) for a in (centres, radii, *problem.obstacles.boxes))
 
     def __call__(self, a, b, pitch: bool = True) -> bool:
         self.calls += 1

@@ -27,6 +27,21 @@ def _frozen(a, shape_tail: tuple[int, ...]) -> np.ndarray:
     return out
 
 
+def _frozen_obstacles(c, r, lo, hi, hz, safety_margin) -> Obstacles:
+    """:class:`Obstacles` of these arrays, each a read-only copy."""
+    if hz is not None:
+        hz = Hazards(
+            _frozen(hz.gx, ()),
+            _frozen(hz.gy, ()),
+            _frozen(hz.gd, ()).reshape(np.shape(hz.gd)),
+            float(hz.min_depth),
+            float(hz.min_altitude),
+        )
+    spheres = _frozen(c, (3,)), _frozen(r, ())
+    boxes = _frozen(lo, (3,)), _frozen(hi, (3,))
+    return Obstacles(*spheres, *boxes, hz, float(safety_margin))
+
+
 @dataclass(frozen=True, eq=False)
 class Obstacles:
     """The inflated spheres and boxes and the hazards of one scenario (read-only arrays, m, NED).
@@ -56,22 +71,17 @@ class Obstacles:
         c, r = scenario.sphere_arrays(inflated=True)
         lo, hi = scenario.box_arrays(inflated=True)
         hz = hazards_mod.scenario_hazards(scenario)
-        if hz is not None:
-            hz = Hazards(
-                _frozen(hz.gx, ()),
-                _frozen(hz.gy, ()),
-                _frozen(hz.gd, ()).reshape(np.shape(hz.gd)),
-                float(hz.min_depth),
-                float(hz.min_altitude),
-            )
-        return cls(
-            _frozen(c, (3,)),
-            _frozen(r, ()),
-            _frozen(lo, (3,)),
-            _frozen(hi, (3,)),
-            hz,
-            float(scenario.safety_margin),
-        )
+        return _frozen_obstacles(c, r, lo, hi, hz, scenario.safety_margin)
+
+    def __copy__(self) -> Obstacles:
+        return self  # immutable: a copy may share it, as a tuple's does
+
+    def __deepcopy__(self, memo) -> Obstacles:
+        return self
+
+    def __reduce__(self):
+        # unpickled arrays would be writable: freeze them again
+        return (_frozen_obstacles, (*self.spheres, *self.boxes, self.hazards, self.safety_margin))
 
     @property
     def spheres(self) -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,9 @@ The numpy and numba versions of each formula must agree to rounding, and both mu
 independent computation.
 """
 
+import copy
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -170,6 +172,18 @@ def test_problem_obstacles_are_the_inflated_scene_and_read_only(name):
             a[...] = 0.0
     with pytest.raises(AttributeError):
         AUVPathProblem(sc).obstacles = ob
+
+
+def test_obstacles_survive_copies_and_pickling_read_only():
+    ob = AUVPathProblem("survey").obstacles
+    assert copy.deepcopy(ob) is ob and copy.copy(ob) is ob
+    back = pickle.loads(pickle.dumps(ob))
+    for name in ("sphere_centres", "sphere_radii", "box_lo", "box_hi"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(ob, name))
+        assert not getattr(back, name).flags.writeable
+    np.testing.assert_array_equal(back.hazards.gd, ob.hazards.gd)
+    assert not back.hazards.gd.flags.writeable
+    assert back.hazards.min_altitude == ob.hazards.min_altitude
 
 
 def test_obstacles_do_not_freeze_the_scenario():

@@ -59,6 +59,21 @@ class ExternalCluster:
         with Client(self.address, timeout="10s") as client:
             client.wait_for_workers(n, timeout=60)
 
+    def worker_killer(self):
+        """``(kill_a_worker, killed)``: a callback that, at its first call (whatever it is
+        passed), kills a busy worker process with SIGKILL and appends its pid to ``killed``;
+        both workers are up when it is made."""
+        self.wait_for_workers(2)
+        killed = []
+
+        def kill_a_worker(*_):
+            if not killed:
+                victim = self.worker_pids()[0]
+                os.kill(victim, signal.SIGKILL)
+                killed.append(victim)
+
+        return kill_a_worker, killed
+
 
 @pytest.fixture(scope="module")
 def external_cluster(tmp_path_factory):

@@ -32,6 +32,7 @@ from scipy.stats import mannwhitneyu
 
 from auvopt.algorithms.improved_spso import PRESETS, SPEC_DEFAULTS
 from auvopt.benchmarks.pages import replace_block
+from auvopt.benchmarks.panels import scene_panels
 from auvopt.errors import InputError
 from auvopt.experiments.output import AtomicOutput
 from auvopt.experiments.runner import Budget, plan
@@ -191,15 +192,9 @@ def format_tables(result: dict) -> str:
 
 def convergence_figure(result: dict):
     """Median best-so-far fitness against evaluations (inter-quartile band), one panel a scene."""
-    from matplotlib.figure import Figure
-
     names = list(result["scenarios"])
-    n_rows = (len(names) + 1) // 2
-    fig = Figure(figsize=(13, 4.6 * n_rows), layout="constrained")
-    axes = fig.subplots(n_rows, 2, squeeze=False).ravel()
-    for ax in axes[len(names) :]:
-        ax.set_visible(False)
-    for ax, name in zip(axes, names, strict=False):
+    fig, axes = scene_panels(names, 4.6)
+    for ax, name in zip(axes, names, strict=True):
         for label, r in result["scenarios"][name]["runs"].items():
             C = np.array(r["curves"])
             ev = np.array(r["evals"])
@@ -223,17 +218,11 @@ def convergence_figure(result: dict):
 
 def first_feasible_figure(result: dict):
     """Share of runs with a feasible path against evaluations (empirical CDF), one panel a scene."""
-    from matplotlib.figure import Figure
-
     names = list(result["scenarios"])
-    n_rows = (len(names) + 1) // 2
-    fig = Figure(figsize=(13, 4.2 * n_rows), layout="constrained")
-    axes = fig.subplots(n_rows, 2, squeeze=False).ravel()
-    for ax in axes[len(names) :]:
-        ax.set_visible(False)
+    fig, axes = scene_panels(names, 4.2)
     n = result["n_evals"]
     grid = np.linspace(0, n, 201)
-    for ax, name in zip(axes, names, strict=False):
+    for ax, name in zip(axes, names, strict=True):
         for label, r in result["scenarios"][name]["runs"].items():
             first = np.array(r["first_feasible"])
             ax.step(grid, [(first <= g).mean() for g in grid], where="post", label=label)

@@ -52,6 +52,7 @@ from auvopt.benchmarks import (
 )
 from auvopt.benchmarks.headlines import headlines_markdown, load_results
 from auvopt.benchmarks.numbers import num
+from auvopt.benchmarks.panels import scene_panels
 from auvopt.experiments.output import AtomicOutput, json_safe
 from auvopt.planning.defaults import DEFAULT_POP_SIZE
 
@@ -81,15 +82,9 @@ def machine_info() -> dict:
 
 
 def _quality_figure(result: dict):
-    from matplotlib.figure import Figure
-
     names = list(result["scenarios"])
-    n_rows = (len(names) + 1) // 2
-    fig = Figure(figsize=(13, 4.6 * n_rows), layout="constrained")
-    axes = fig.subplots(n_rows, 2, squeeze=False).ravel()
-    for ax in axes[len(names) :]:
-        ax.set_visible(False)
-    for ax, name in zip(axes, names, strict=False):
+    fig, axes = scene_panels(names, 4.6)
+    for ax, name in zip(axes, names, strict=True):
         sc = result["scenarios"][name]
         rows = sc["rows"]
         y = np.arange(len(rows))
@@ -367,20 +362,13 @@ def report_markdown(r: dict) -> str:
             constrained.format_table(c),
             "",
         ]
-    if "default_planner" in r:
-        lines += [
-            "## 7. The default planner at its default budget",
-            "",
-            default_planner.format_table(r["default_planner"]),
-            "",
-        ]
-    if "viewer" in r:
-        lines += [
-            "## 8. The viewer's page",
-            "",
-            viewer.format_table(r["viewer"]),
-            "",
-        ]
+    for key, title, table in (
+        ("default_planner", "## 7. The default planner at its default budget",
+         default_planner.format_table),
+        ("viewer", "## 8. The viewer's page", viewer.format_table),
+    ):  # fmt: skip
+        if key in r:
+            lines += [title, "", table(r[key]), ""]
     if "flows" in r:
         lines += ["## Flow benchmark: dabry's catalogue", "", flows.format_table(r["flows"])]
         lines += ["", "![flows](flows.png)", ""]

@@ -236,10 +236,25 @@ def projections_figure(report, scenario=None, ranking=None) -> Figure:
     return fig
 
 
+def _time_axes(height: float, rows: int):
+    """``(figure, axes)``: ``rows`` panels over a shared time axis, 10 in wide and ``height`` in
+    high."""
+    fig = Figure(figsize=(10, height), layout="constrained")
+    return fig, fig.subplots(rows, 1, sharex=True)
+
+
+def _finish_time_axes(report, axes) -> None:
+    """The time label under the last panel; segment switches, a grid and a legend on each."""
+    axes[-1].set_xlabel("time t (s)")
+    for ax in axes:
+        _mark_switches(ax, report)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+
+
 def heading_pitch_figure(report) -> Figure:
     """Desired vs actual heading ψ and pitch θ (deg) over time, segment switches marked."""
-    fig = Figure(figsize=(10, 6.5), layout="constrained")
-    ax_psi, ax_th = fig.subplots(2, 1, sharex=True)
+    fig, (ax_psi, ax_th) = _time_axes(6.5, 2)
     psi = report.psi
     psi_d = psi + np.arctan2(np.sin(report.psi_d - psi), np.cos(report.psi_d - psi))
     _plot_series(
@@ -253,19 +268,14 @@ def heading_pitch_figure(report) -> Figure:
     )
     _plot_series(ax_th, report.t, np.degrees(report.theta), color="tab:red", label="actual θ")
     ax_th.set_ylabel("pitch θ (deg, nose up +)")
-    ax_th.set_xlabel("time t (s)")
     ax_th.set_title("Pitch: desired vs actual")
-    for ax in (ax_psi, ax_th):
-        _mark_switches(ax, report)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+    _finish_time_axes(report, (ax_psi, ax_th))
     return fig
 
 
 def errors_figure(report) -> Figure:
     """Tracking errors over time: offsets from the polyline and path-frame errors y_e, z_e."""
-    fig = Figure(figsize=(10, 6.5), layout="constrained")
-    ax_off, ax_pf = fig.subplots(2, 1, sharex=True)
+    fig, (ax_off, ax_pf) = _time_axes(6.5, 2)
     _plot_series(
         ax_off, report.t, report.cross_track, color="tab:red", label="cross-track (horizontal)"
     )
@@ -284,19 +294,14 @@ def errors_figure(report) -> Figure:
     )
     ax_pf.axhline(0.0, color="k", lw=0.6)
     ax_pf.set_ylabel("path-frame error (m)")
-    ax_pf.set_xlabel("time t (s)")
     ax_pf.set_title("Cross- and vertical-track errors in the active segment's frame")
-    for ax in (ax_off, ax_pf):
-        _mark_switches(ax, report)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+    _finish_time_axes(report, (ax_off, ax_pf))
     return fig
 
 
 def controls_figure(report) -> Figure:
     """Control inputs τ_u, τ_q, τ_r over time with the actuator limits."""
-    fig = Figure(figsize=(10, 7.5), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
+    fig, axes = _time_axes(7.5, 3)
     s = report.settings
     rows = (
         ("τ_u (N)", s["tau_u_max"], "surge force"),

@@ -10,7 +10,6 @@ against the time, and the trajectories over the current, into one PNG.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -35,20 +34,15 @@ __all__ = [
 DEFAULT_OUT = Path("docs/figures/flow_tradeoff.png")
 
 
+def _open_water(name, description, upper, start, goal, field) -> Scenario:
+    """A scene of open water from the origin to ``upper`` (m) over the current ``field``, 16
+    waypoints from ``start`` to ``goal`` (m), no margin."""
+    return Scenario(name, (0.0, 0.0, 0.0), upper, start, goal, 16, description=description,
+                    current=field)  # fmt: skip
+
+
 def double_gyre_scenario(amplitude: float = 1.2, n: int = 61) -> Scenario:
     """A 2 km x 1 km x 20 m box over a steady double gyre, start and goal on its long axis."""
-    base = Scenario.from_toml(
-        """name = "double_gyre"
-description = "A west-to-east crossing of a steady double gyre (two counter-rotating cells)."
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [1000.0, 2000.0, 20.0]
-[mission]
-start = [500.0, 50.0, 10.0]
-goal = [500.0, 1950.0, 10.0]
-waypoints = 16
-"""
-    )
     x, y = np.linspace(0, 1000, n), np.linspace(0, 2000, 2 * n - 1)
     X, Y = np.meshgrid(x, y, indexing="ij")
     # stream function psi = A sin(pi y / 1 km) sin(pi x / 1 km) (m²/s scaled): u_N = -dpsi/dy...
@@ -57,24 +51,16 @@ waypoints = 16
     u_e = amplitude * np.sin(k * Y) * np.cos(k * X)
     values = np.stack([u_n, u_e, np.zeros_like(u_n)], axis=-1)
     field = CurrentField("grid", ("x", "y"), (x, y), values)
-    return dataclasses.replace(base, current=field, toml_text="")
+    return _open_water(
+        "double_gyre",
+        "A west-to-east crossing of a steady double gyre (two counter-rotating cells).",
+        (1000.0, 2000.0, 20.0), (500.0, 50.0, 10.0), (500.0, 1950.0, 10.0), field,
+    )  # fmt: skip
 
 
 def moving_vortex_scenario(peak: float = 2.0, core: float = 150.0, n: int = 81) -> Scenario:
     """A Rankine-like vortex (peak speed ``peak`` m/s at the core radius ``core`` m, faster
     than the vehicle) drifting north-east across the line from start to goal (2 km, 3000 s)."""
-    base = Scenario.from_toml(
-        """name = "moving_vortex"
-description = "A translating vortex faster than the vehicle crosses the start-goal line."
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [2000.0, 2000.0, 20.0]
-[mission]
-start = [200.0, 200.0, 10.0]
-goal = [1800.0, 1800.0, 10.0]
-waypoints = 16
-"""
-    )
     x, y, t = np.linspace(0, 2000, n), np.linspace(0, 2000, n), np.linspace(0, 3000, 31)
     X, Y, T = np.meshgrid(x, y, t, indexing="ij")
     cx, cy = 1300.0 - 0.25 * T, 500.0 + 0.25 * T  # the centre drifts north-west at 0.35 m/s
@@ -84,7 +70,11 @@ waypoints = 16
     u_n, u_e = -speed * dy / r, speed * dx / r  # counter-clockwise seen from above (NED)
     values = np.stack([u_n, u_e, np.zeros_like(u_n)], axis=-1)
     field = CurrentField("grid", ("x", "y", "t"), (x, y, t), values)
-    return dataclasses.replace(base, current=field, toml_text="")
+    return _open_water(
+        "moving_vortex",
+        "A translating vortex faster than the vehicle crosses the start-goal line.",
+        (2000.0, 2000.0, 20.0), (200.0, 200.0, 10.0), (1800.0, 1800.0, 10.0), field,
+    )  # fmt: skip
 
 
 def measure(scenario: Scenario, fine: int = 161) -> dict:

@@ -8,10 +8,10 @@ import subprocess
 import sys
 import time
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_png, auvopt, scene_toml
 
 from auvopt.planning.scenario import shipped_scenarios
 
@@ -20,20 +20,6 @@ PLAN_KEYS = {
     "feasible", "history", "history_evals", "time_s", "auvopt_version", "pymoo_version",
     "casadi_version", "params", "created", "schema",
 }  # fmt: skip
-
-
-def auvopt(*args, cwd=None, timeout=600):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    return subprocess.run(
-        [sys.executable, "-m", "auvopt", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=timeout, env=env,
-    )  # fmt: skip
-
-
-def assert_png(path: Path):
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    assert len(data) > 10_000, f"{path} is suspiciously small"
 
 
 def independent_check(toml_text: str, W: np.ndarray, step: float = 0.05):
@@ -169,16 +155,8 @@ def test_compare_small(tmp_path):
     assert table.splitlines()[0] in r.stdout
 
 
-BAD_SCENARIO = """name = "bad"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [10.0, 10.0, 10.0]
-[mission]
-start = [1.0, 1.0, 1.0]
-goal = [9.0, 9.0, 9.0]
-waypoints = 2
-colour = "red"
-"""
+BAD_SCENARIO = scene_toml(name="bad", upper=(10, 10, 10), start=(1, 1, 1), goal=(9, 9, 9),
+                          waypoints=2, colour="red")  # fmt: skip
 
 
 @pytest.mark.parametrize(

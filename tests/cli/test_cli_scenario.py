@@ -3,31 +3,14 @@
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_png, auvopt
 
 from auvopt.planning.generate import SceneOptions, generate_scene
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import load_scenario
-
-
-def auvopt(*args, cwd=None):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    return subprocess.run(
-        [sys.executable, "-m", "auvopt", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=600, env=env,
-    )  # fmt: skip
-
-
-def assert_png(path: Path):
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    assert len(data) > 10_000, f"{path} is suspiciously small"
 
 
 def test_generate_writes_the_certified_scene_of_its_seed(tmp_path):

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import scene_toml
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = sorted(
@@ -31,20 +32,14 @@ NOT_RUN = {
     "python -m pip install": "the test environment is the install",
     "python -m pytest": "this is the test suite",
     "mkdocs build": "tests/docs/test_docs.py builds the site (strict)",
-    "auvopt bench": "the benchmark suite runs for an hour (tests/benchmarks/test_bench.py runs --quick)",
+    "auvopt bench": (
+        "the benchmark suite runs for an hour (tests/benchmarks/test_bench.py runs --quick)"
+    ),
 }
 """Commands the suite does not run, by their start, with the reason."""
 
-BASE_SCENE = """
-name = "doc-fragment"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [500.0, 500.0, 200.0]
-[mission]
-start = [20.0, 20.0, 50.0]
-goal = [480.0, 480.0, 50.0]
-waypoints = 5
-"""
+BASE_SCENE = scene_toml(name="doc-fragment", upper=(500, 500, 200), start=(20, 20, 50),
+                        goal=(480, 480, 50), waypoints=5)  # fmt: skip
 """The scene a TOML fragment (a ``[seabed]`` or ``[current]`` table alone) is tried in."""
 
 

@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from helpers import docs_hooks
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -51,15 +52,6 @@ def test_site_builds_strict_with_api_formulas_and_generated_figures(site):
         assert (site / page / "index.html").is_file(), page
 
 
-def hooks():
-    sys.path.insert(0, str(ROOT))
-    try:
-        import docs_hooks
-    finally:
-        sys.path.remove(str(ROOT))
-    return docs_hooks
-
-
 def test_api_reference_links_section_pointers_to_the_formulas_anchors(site):
     api = (site / "reference" / "api" / "index.html").read_text(encoding="utf-8")
     formulas = (site / "reference" / "formulas" / "index.html").read_text(encoding="utf-8")
@@ -67,7 +59,7 @@ def test_api_reference_links_section_pointers_to_the_formulas_anchors(site):
     assert len(targets) > 50  # the docstrings cite many sections
     assert all(f'id="{t}"' in formulas for t in set(targets))
     html = '<p>see §4 and §3–4, <code>x</code> <a href="a#b">§2</a> id="x§5"</p>'
-    out = hooks().link_sections(html, "../formulas/")
+    out = docs_hooks().link_sections(html, "../formulas/")
     assert '<a href="../formulas/#spec-4">§4</a>' in out
     assert '<a href="../formulas/#spec-3">§3–4</a>' in out
     assert out.count("<a ") == 3 and '<a href="a#b">§2</a>' in out  # no link inside a link
@@ -75,7 +67,7 @@ def test_api_reference_links_section_pointers_to_the_formulas_anchors(site):
 
 
 def test_extend_guide_nav_adds_unnamed_guide_pages_in_order():
-    extend_guide_nav = hooks().extend_guide_nav
+    extend_guide_nav = docs_hooks().extend_guide_nav
     nav = [{"Home": "index.md"}, {"User guide": [{"Plan": "guide/plan.md"}]}]
     out = extend_guide_nav(nav, ["guide/zeta.md", "guide/plan.md", "guide/alpha.md"])
     assert out[1]["User guide"] == [{"Plan": "guide/plan.md"}, "guide/alpha.md", "guide/zeta.md"]

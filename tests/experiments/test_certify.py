@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import polyline_angles
 
 import auvopt.experiments.certify as certify_module
 from auvopt.experiments.certify import (
@@ -40,15 +41,6 @@ def _recheck(cert):
     np.testing.assert_array_equal(cert.waypoints[0], cert.scenario.start)
     np.testing.assert_array_equal(cert.waypoints[-1], cert.scenario.goal)
     return problem.report(problem.encode(cert.waypoints))
-
-
-def _dense_angles(P: np.ndarray) -> tuple[float, float]:
-    """Largest heading change and largest |pitch| (degrees) of the polyline ``P``, here."""
-    d = np.diff(P, axis=0)
-    psi = np.arctan2(d[:, 1], d[:, 0])
-    theta = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))
-    turn = np.abs((np.diff(psi) + np.pi) % (2 * np.pi) - np.pi)
-    return math.degrees(turn.max()), math.degrees(np.abs(theta).max())
 
 
 def test_the_certifier_imports_none_of_the_planners():
@@ -102,7 +94,7 @@ def test_without_the_witness_ompl_and_slsqp_certify_a_feasible_path(options, see
     rep = _recheck(cert)
     assert rep.feasible and cert.report.feasible and rep.F == pytest.approx(cert.report.F)
     sc = cert.scenario
-    turn, pitch = _dense_angles(cert.waypoints)
+    turn, pitch = polyline_angles(cert.waypoints)
     assert turn <= math.degrees(sc.max_turn) + 1e-6 and pitch <= math.degrees(sc.max_pitch) + 1e-6
     # the path had to leave the straight line (except, possibly, in a forest)
     line = np.linspace(sc.start_array, sc.goal_array, sc.n_waypoints + 2)

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import signal
 from dataclasses import replace
 
 import numpy as np
@@ -131,14 +129,7 @@ def test_killed_worker_loses_no_sample(external_cluster):
     """Kill a busy worker process as soon as the first batch arrives; every sample still comes
     back, each row equal to its synchronous run."""
     opts = replace(OPTS, samples=12, batch_size=1)
-    external_cluster.wait_for_workers(2)
-    killed = []
-
-    def kill_a_worker(n_done):
-        if not killed:
-            victim = external_cluster.worker_pids()[0]
-            os.kill(victim, signal.SIGKILL)
-            killed.append(victim)
+    kill_a_worker, killed = external_cluster.worker_killer()
 
     res = robustness(W, SC, opts, scheduler=external_cluster.address, on_batch=kill_a_worker)
     external_cluster.wait_for_workers(2)  # the nanny restarts it

@@ -6,12 +6,10 @@ from __future__ import annotations
 
 import csv
 import os
-import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from helpers import auvopt
 
 from auvopt.experiments import study as study_mod
 from auvopt.experiments.runner import Budget
@@ -43,18 +41,19 @@ def _by_key(rows):
     return {(r["scenario"], r["k_max"], r["seed"]): r["fitness"] for r in rows}
 
 
+def _grid_study(out, **scheduling):
+    """The study of :data:`GRID` on space1 (``RUNS`` runs of ``EVALS`` evaluations, ``POP``
+    particles) written to ``out``, scheduled as ``scheduling`` says."""
+    return study(
+        "space1", _settings(), out, runs=RUNS, budget=Budget(n_evals=EVALS), pop_size=POP,
+        **scheduling,
+    )  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def sync_rows(tmp_path_factory):
     out = tmp_path_factory.mktemp("sync") / "sync.csv"
-    res = study(
-        "space1",
-        _settings(),
-        out,
-        runs=RUNS,
-        budget=Budget(n_evals=EVALS),
-        pop_size=POP,
-        scheduler="sync",
-    )
+    res = _grid_study(out, scheduler="sync")
     assert res.n_submitted == len(GRID["k_max"]) * RUNS
     return _by_key(res.rows)
 
@@ -144,15 +143,7 @@ def _check_csv(path, n_rows):
 
 def test_local_cluster_matches_sync(tmp_path, sync_rows):
     out = tmp_path / "local.csv"
-    res = study(
-        "space1",
-        _settings(),
-        out,
-        runs=RUNS,
-        budget=Budget(n_evals=EVALS),
-        pop_size=POP,
-        n_workers=2,
-    )
+    res = _grid_study(out, n_workers=2)
     _check_csv(out, len(sync_rows))
     assert _by_key(res.rows) == sync_rows  # fitness compared exactly
     assert len(res.summary) == 2
@@ -163,15 +154,7 @@ def test_local_cluster_matches_sync(tmp_path, sync_rows):
 
 def test_external_cluster_matches_sync(tmp_path, external_cluster, sync_rows):
     out = tmp_path / "external.csv"
-    res = study(
-        "space1",
-        _settings(),
-        out,
-        runs=RUNS,
-        budget=Budget(n_evals=EVALS),
-        pop_size=POP,
-        scheduler=external_cluster.address,
-    )
+    res = _grid_study(out, scheduler=external_cluster.address)
     _check_csv(out, len(sync_rows))
     assert _by_key(res.rows) == sync_rows
 
@@ -181,14 +164,7 @@ def test_killed_worker_costs_no_row(tmp_path, external_cluster):
     each equal to its synchronous run."""
     grid = {"k_max": [5, 10, 20]}
     budget = Budget(n_evals=4000)
-    external_cluster.wait_for_workers(2)
-    killed = []
-
-    def kill_a_worker(row):
-        if not killed:
-            victim = external_cluster.worker_pids()[0]
-            os.kill(victim, signal.SIGKILL)
-            killed.append(victim)
+    kill_a_worker, killed = external_cluster.worker_killer()
 
     out = tmp_path / "killed.csv"
     res = study(
@@ -273,19 +249,9 @@ def test_resume_refuses_other_columns(tmp_path):
 
 
 # --- the command line ------------------------------------------------------------------------
-def _auvopt(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "auvopt", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=180,
-    )
-
-
 def test_cli_study_writes_csv(tmp_path, sync_rows):
     out = tmp_path / "cli.csv"
-    proc = _auvopt(
+    proc = auvopt(
         "study",
         "space1",
         "--algorithm",
@@ -311,11 +277,11 @@ def test_cli_study_writes_csv(tmp_path, sync_rows):
 def test_cli_study_bad_grid_exit_2(tmp_path):
     out = tmp_path / "bad.csv"
     args = ["study", "space1", "--algorithm", "improved-spso", "--runs", "1", "--out", str(out)]
-    proc = _auvopt(*args, "--grid", "sigma=0.1,-2", cwd=tmp_path)
+    proc = auvopt(*args, "--grid", "sigma=0.1,-2", cwd=tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0
     assert "sigma=-2" in proc.stderr
-    proc = _auvopt(*args, "--grid", "nope=1", cwd=tmp_path)
+    proc = auvopt(*args, "--grid", "nope=1", cwd=tmp_path)
     assert proc.returncode == 2 and "'nope'" in proc.stderr
     assert not Path(out).exists()
 

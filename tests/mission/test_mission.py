@@ -9,6 +9,7 @@ import numpy as np
 import pymap3d
 import pytest
 import xarray as xr
+from helpers import GEO_ORIGIN, geo_scene, toml_text
 
 from auvopt.cli import main
 from auvopt.experiments.runner import Budget, plan
@@ -25,28 +26,11 @@ from auvopt.vehicle.library import (
     vehicle_spec,
 )
 
-LAT0, LON0 = 43.0, 5.0
-GEO = f"""
-name = "geo"
-[frame]
-origin = [{LAT0}, {LON0}]
-[space]
-lower_geo = [42.9990, 4.9985, 0.0]
-upper_geo = [43.0010, 5.0015, 60.0]
-[mission]
-start_geo = [42.9993, 4.9990, 20.0]
-goal_geo = [43.0007, 5.0010, 30.0]
-waypoints = 3
-safety_margin = 5.0
-[[obstacles]]
-type = "sphere"
-center_geo = [43.0, 5.0, 25.0]
-radius = 25.0
-[[obstacles]]
-type = "box"
-lower_geo = [43.0003, 4.9992, 10.0]
-upper_geo = [43.0005, 4.9996, 60.0]
-"""
+LAT0, LON0 = GEO_ORIGIN
+GEO_DOC = geo_scene()
+GEO_DOC["obstacles"].append({"type": "box", "lower_geo": [43.0003, 4.9992, 10.0],
+                             "upper_geo": [43.0005, 4.9996, 60.0]})  # fmt: skip
+GEO = toml_text({"name": "geo", **GEO_DOC})
 
 
 def _grid():
@@ -314,7 +298,7 @@ def test_export_gates_and_origin(planned, tmp_path, capsys):
         (("[mission]", "[vehicle]\nspeed = 0.0\n[mission]"), "vehicle.speed", "0.0"),
         (("[mission]", "[vehicle]\nspeed = -1.5\n[mission]"), "vehicle.speed", "-1.5"),
         ((f"origin = [{LAT0}, {LON0}]", "origin = [91.0, 5.0]"), "frame.origin", "91.0"),
-        (("goal_geo = [43.0007, 5.0010", "goal_geo = [43.0007, 400.0"), "mission.goal_geo", "400"),
+        (("goal_geo = [43.0007, 5.001", "goal_geo = [43.0007, 400.0"), "mission.goal_geo", "400"),
         (("waypoints = 3", "waypoints = 3\nstart = [1.0, 2.0, 3.0]"), "mission.start", "either"),
     ],
 )

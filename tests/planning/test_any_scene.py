@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import box, scene_toml, sphere
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -51,26 +52,10 @@ def _latlon_axes(gx, gy, lat0, lon0):
     return lat, lon
 
 
-BASE = """name = "small-grid"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [500.0, 500.0, 100.0]
-[mission]
-start = [20.0, 30.0, 40.0]
-goal = [480.0, 470.0, 50.0]
-waypoints = 4
-safety_margin = 3.0
-min_depth = 5.0
-min_altitude = 8.0
-[[obstacles]]
-type = "sphere"
-center = [250.0, 250.0, 45.0]
-radius = 50.0
-[[obstacles]]
-type = "box"
-lower = [120.0, 300.0, 0.0]
-upper = [180.0, 420.0, 100.0]
-"""
+BASE = scene_toml(name="small-grid", upper=(500, 500, 100), start=(20, 30, 40), goal=(480, 470, 50),
+                  waypoints=4, safety_margin=3.0, min_depth=5.0, min_altitude=8.0,
+                  obstacles=[sphere((250, 250, 45), 50),
+                             box((120, 300, 0), (180, 420, 100))])  # fmt: skip
 SEABEDS = {
     "flat": "[seabed]\ndepth = 90.0\n",
     "guide 3x2": (  # the seabed guide's own example
@@ -323,16 +308,6 @@ def test_auvopt_plan_on_any_valid_scene_gives_a_path_or_exit_3(scene):
 
 
 # --- the diagnosis ----------------------------------------------------------------------------
-SEALED = """name = "sealed"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [300.0, 300.0, 100.0]
-[mission]
-start = [20.0, 20.0, 50.0]
-goal = [220.0, 220.0, 50.0]
-waypoints = 4
-safety_margin = 2.0
-"""
 _SHELL = [  # a closed box shell around the goal: walls 10 m thick
     ([180, 180, 10], [260, 190, 90]),
     ([180, 250, 10], [260, 260, 90]),
@@ -341,28 +316,14 @@ _SHELL = [  # a closed box shell around the goal: walls 10 m thick
     ([180, 180, 10], [260, 260, 20]),
     ([180, 180, 80], [260, 260, 90]),
 ]
-SEALED += "".join(
-    f'[[obstacles]]\ntype = "box"\nlower = {_vec(a)}\nupper = {_vec(b)}\n' for a, b in _SHELL
-)
-ZIGZAG = """name = "zigzag"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [400.0, 300.0, 60.0]
-[mission]
-start = [20.0, 150.0, 30.0]
-goal = [380.0, 150.0, 30.0]
-waypoints = 1
-safety_margin = 3.0
+SEALED = scene_toml(name="sealed", upper=(300, 300, 100), start=(20, 20, 50), goal=(220, 220, 50),
+                    waypoints=4, safety_margin=2.0,
+                    obstacles=[box(a, b) for a, b in _SHELL])  # fmt: skip
 # two full-height walls, the first open at the east end, the second at the west end
-[[obstacles]]
-type = "box"
-lower = [120.0, 0.0, 0.0]
-upper = [130.0, 250.0, 60.0]
-[[obstacles]]
-type = "box"
-lower = [270.0, 50.0, 0.0]
-upper = [280.0, 300.0, 60.0]
-"""
+ZIGZAG = scene_toml(name="zigzag", upper=(400, 300, 60), start=(20, 150, 30), goal=(380, 150, 30),
+                    waypoints=1, safety_margin=3.0,
+                    obstacles=[box((120, 0, 0), (130, 250, 60)),
+                               box((270, 50, 0), (280, 300, 60))])  # fmt: skip
 
 
 def test_a_sealed_goal_exits_3_and_says_so(tmp_path):
@@ -408,22 +369,9 @@ def test_too_few_waypoints_exit_3_with_a_count_that_works(tmp_path):
 
 def test_obstructions_are_the_parts_of_v_by_hand():
     """A straight path through one sphere and too steep a leg: hand-worked parts."""
-    text = """name = "h"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [200.0, 100.0, 100.0]
-[mission]
-start = [10.0, 50.0, 50.0]
-goal = [190.0, 50.0, 50.0]
-waypoints = 1
-safety_margin = 2.0
-max_pitch_deg = 30.0
-min_depth = 45.0
-[[obstacles]]
-type = "sphere"
-center = [140.0, 56.0, 25.0]
-radius = 8.0
-"""
+    text = scene_toml(name="h", upper=(200, 100, 100), start=(10, 50, 50), goal=(190, 50, 50),
+                      waypoints=1, safety_margin=2.0, max_pitch_deg=30.0, min_depth=45.0,
+                      obstacles=[sphere((140, 56, 25), 8)])  # fmt: skip
     sc = Scenario.from_toml(text)
     p = AUVPathProblem(sc)
     # waypoint 80 m on: legs of 80 m and 100 m; it climbs 50 m to z = 0 on the first leg
@@ -464,17 +412,8 @@ def test_the_harbour_scene_plans_tracks_and_is_verified(tmp_path):
 def test_obstructions_split_the_current_violation_by_leg():
     """Travel-time objective in a 2 m/s head current (faster than the vehicle's 1.5 m/s): every
     leg heading north fails; the legs' parts are the problem's V_C, summed."""
-    text = """name = "c"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [300.0, 300.0, 100.0]
-[mission]
-start = [10.0, 150.0, 50.0]
-goal = [290.0, 150.0, 50.0]
-waypoints = 2
-[current]
-uniform = [-2.0, 0.0, 0.0]
-"""
+    text = scene_toml(name="c", upper=(300, 300, 100), start=(10, 150, 50), goal=(290, 150, 50),
+                      waypoints=2) + "[current]\nuniform = [-2.0, 0.0, 0.0]\n"  # fmt: skip
     p = AUVPathProblem(Scenario.from_toml(text), objective="time")
     x = np.array([100.0, 150.0, 50.0, 200.0, 150.0, 50.0])
     parts = obstructions(p, x)

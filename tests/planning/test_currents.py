@@ -6,6 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import scene_toml
 
 import auvopt
 from auvopt.benchmarks.best_known import best_known
@@ -15,16 +16,8 @@ from auvopt.sim import TrackingSettings, simulate
 from auvopt.sim.integrator import closed_loop
 from auvopt.vehicle.current import current_function
 
-BASE = """
-name = "c"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [400.0, 300.0, 100.0]
-[mission]
-start = [10.0, 10.0, 50.0]
-goal = [390.0, 290.0, 50.0]
-waypoints = 3
-"""
+BASE = scene_toml(name="c", upper=(400, 300, 100), start=(10, 10, 50), goal=(390, 290, 50),
+                  waypoints=3)  # fmt: skip
 W1 = np.array([[0.0, 0.0, 50.0], [400.0, 0.0, 50.0]])
 X0 = np.array([0.0, 6.0, 53.0, 0.0, 0.3, 1.2, 0.0, 0.0, 0.0, 0.0])
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import polyline_angles
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -62,15 +63,6 @@ def _dense(P: np.ndarray, step: float = 0.25) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _angles(P: np.ndarray) -> tuple[float, float]:
-    """Largest heading change and largest |pitch| (degrees) of the polyline ``P``."""
-    d = np.diff(P, axis=0)
-    psi = np.arctan2(d[:, 1], d[:, 0])
-    theta = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))
-    turn = np.abs((np.diff(psi) + np.pi) % (2 * np.pi) - np.pi)
-    return math.degrees(turn.max()), math.degrees(np.abs(theta).max())
-
-
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(options=options_st, seed=seed_st)
 def test_every_generated_scene_loads_and_is_reproducible(options, seed, tmp_path_factory):
@@ -122,7 +114,7 @@ def test_gated_scenes_block_the_line_and_their_witness_is_feasible(kind, size, d
     np.testing.assert_array_equal(W[-1], sc.goal)
     assert _inside_depth(sc, _dense(W)).max() < 0
     assert np.all((W >= sc.lower_array) & (W <= sc.upper_array))
-    turn, pitch = _angles(W)
+    turn, pitch = polyline_angles(W)
     assert turn <= 60 and pitch <= 30
     problem = AUVPathProblem(sc)
     assert problem.report(problem.encode(W)).feasible
@@ -173,7 +165,7 @@ def test_climb_is_one_full_width_wall_with_a_door_at_a_depth_extreme_off_the_lin
     assert CLIMB_PITCH_DEG[0] <= pitch_deg <= CLIMB_PITCH_DEG[1]
     assert sc.n_waypoints in CLIMB_WAYPOINTS
     # the witness climbs within the limits through the door
-    turn, pitch = _angles(g.witness)
+    turn, pitch = polyline_angles(g.witness)
     assert turn <= math.degrees(sc.max_turn) and pitch <= pitch_deg
     assert _inside_depth(sc, _dense(g.witness)).max() < 0
     problem = AUVPathProblem(sc)
@@ -293,7 +285,7 @@ def test_shipped_scene_is_solvable_by_a_hand_route_off_the_line(name):
     rep = problem.report(problem.encode(P))
     assert rep.feasible, rep
     assert _inside_depth(sc, _dense(P)).max() < 0
-    turn, pitch = _angles(P)
+    turn, pitch = polyline_angles(P)
     assert turn <= 60 and pitch <= 30
     line = np.array([sc.start, sc.goal])
     assert _inside_depth(sc, _dense(line)).max() > 0

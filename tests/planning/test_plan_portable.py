@@ -7,13 +7,12 @@ import json
 import math
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import auvopt, geo_scene, scene_toml, sphere, toml_text
 
 from auvopt.planning.datafiles import (
     DataFileError,
@@ -24,25 +23,11 @@ from auvopt.planning.scenario import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
-SCENE = """name = "portable"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [200.0, 100.0, 50.0]
-[mission]
-start = [10.0, 50.0, 20.0]
-goal = [190.0, 50.0, 20.0]
-waypoints = 3
-safety_margin = 2.0
-min_altitude = 5.0
-[[obstacles]]
-type = "sphere"
-center = [100.0, 50.0, 20.0]
-radius = 15.0
-[seabed]
-file = "bathy.nc"
-[current]
-file = "flow.nc"
-"""
+SCENE = scene_toml(name="portable", upper=(200, 100, 50), start=(10, 50, 20), goal=(190, 50, 20),
+                   waypoints=3, safety_margin=2.0, min_altitude=5.0,
+                   obstacles=[sphere((100, 50, 20), 15)]) + (
+    '[seabed]\nfile = "bathy.nc"\n[current]\nfile = "flow.nc"\n'
+)  # fmt: skip
 
 # the seabed: 60 m deep at x = 0, 45 m at x = 200 (a slope the path must clear by 5 m)
 BX, BY = np.linspace(0.0, 200.0, 9), np.linspace(0.0, 100.0, 9)
@@ -61,14 +46,6 @@ def write_current(path):
     ds["vo"].attrs["units"] = "m/s"
     ds["uo"].attrs["units"] = "m/s"
     ds.to_netcdf(path)
-
-
-def auvopt(*args, cwd):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    return subprocess.run(
-        [sys.executable, "-m", "auvopt", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=600, env=env,
-    )  # fmt: skip
 
 
 def test_shipped_scene_ignores_a_decoy_in_the_working_directory(tmp_path, monkeypatch):
@@ -191,30 +168,11 @@ def test_rewritten_text_of_a_file_current_scene_has_no_float_noise(tmp_path):
     assert "max_turn_deg = 60.0\n" in text and "max_pitch_deg = 30.0\n" in text
 
 
-GEO_SCENE = """name = "portable-geo"
-[frame]
-origin = [43.0, 5.0]
-[vehicle]
-model = "remus100"
-speed = 2.0
-[space]
-lower_geo = [42.9990, 4.9985, 0.0]
-upper_geo = [43.0010, 5.0015, 60.0]
-[mission]
-start_geo = [42.9993, 4.9990, 20.0]
-goal_geo = [43.0007, 5.0010, 30.0]
-waypoints = 3
-safety_margin = 5.0
-min_altitude = 5.0
-[[obstacles]]
-type = "sphere"
-center_geo = [43.0, 5.0, 25.0]
-radius = 25.0
-[seabed]
-file = "gebco.nc"
-[current]
-file = "flow.nc"
-"""
+GEO_SCENE = toml_text({
+    "name": "portable-geo", **geo_scene(min_altitude=5.0),
+    "vehicle": {"model": "remus100", "speed": 2.0},
+    "seabed": {"file": "gebco.nc"}, "current": {"file": "flow.nc"},
+})  # fmt: skip
 
 
 def write_geo_files(folder, offset=0.0):

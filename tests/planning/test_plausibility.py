@@ -8,26 +8,16 @@ import sys
 import warnings
 
 import pytest
+from helpers import scene_toml, sphere
 
 from auvopt.errors import PlausibilityWarning
 from auvopt.planning.plausibility import implausible
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import Scenario, load_scenario, shipped_scenarios
 
-SCENE = """name = "typo"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [200.0, 100.0, 50.0]
-[mission]
-start = [10.0, 50.0, 20.0]
-goal = [190.0, 50.0, 20.0]
-waypoints = 3
-safety_margin = 1.0
-[[obstacles]]
-type = "sphere"
-center = [100.0, 50.0, 20.0]
-radius = 15.0
-"""
+SCENE = scene_toml(name="typo", upper=(200, 100, 50), start=(10, 50, 20), goal=(190, 50, 20),
+                   waypoints=3, safety_margin=1.0,
+                   obstacles=[sphere((100, 50, 20), 15)])  # fmt: skip
 
 
 def _messages(record) -> list[str]:

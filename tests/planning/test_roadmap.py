@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import auvopt, box, scene_toml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymoo.core.population import Population
 from pymoo.optimize import minimize
-from test_cli import auvopt
 
 from auvopt.algorithms import SPSO2011, Hybrid, ImprovedSPSO
 from auvopt.algorithms.ompl_planner import OMPLPlanner
@@ -15,41 +15,14 @@ from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x, se
 from auvopt.planning.sampling import RoadmapSampling
 from auvopt.planning.scenario import Scenario
 
-WALL = """
-name = "wall_test"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [500.0, 500.0, 100.0]
-[mission]
-start = [20.0, 250.0, 50.0]
-goal = [480.0, 250.0, 50.0]
-waypoints = 5
-safety_margin = 5.0
-[[obstacles]]
-type = "box"
-lower = [240.0, 0.0, 0.0]
-upper = [260.0, 380.0, 100.0]
-[[obstacles]]
-type = "box"
-lower = [240.0, 430.0, 0.0]
-upper = [260.0, 500.0, 100.0]
-"""
+WALL = scene_toml(name="wall_test", upper=(500, 500, 100), start=(20, 250, 50), goal=(480, 250, 50),
+                  waypoints=5, safety_margin=5.0,
+                  obstacles=[box((240, 0, 0), (260, 380, 100)),
+                             box((240, 430, 0), (260, 500, 100))])  # fmt: skip
 
-SEALED = """
-name = "sealed"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [300.0, 300.0, 100.0]
-[mission]
-start = [20.0, 150.0, 50.0]
-goal = [250.0, 150.0, 50.0]
-waypoints = 4
-safety_margin = 2.0
-[[obstacles]]
-type = "box"
-lower = [140.0, 0.0, 0.0]
-upper = [160.0, 300.0, 100.0]
-"""
+SEALED = scene_toml(name="sealed", upper=(300, 300, 100), start=(20, 150, 50), goal=(250, 150, 50),
+                    waypoints=4, safety_margin=2.0,
+                    obstacles=[box((140, 0, 0), (160, 300, 100))])  # fmt: skip
 
 
 def dense_penetration(scenario: Scenario, W: np.ndarray, step=0.05) -> float:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import auvopt, scene_toml
 from pymoo.optimize import minimize
-from test_cli import auvopt
 from test_roadmap import dense_penetration
 
 from auvopt.algorithms import Hybrid
@@ -27,33 +27,13 @@ CLIMB = Path(__file__).parents[1] / "data" / "hard_climb.toml"
 """A full-width wall whose only gap is shallow and off the line, a deep start, a 25 degree pitch
 limit, 5 waypoints."""
 
-OPEN = """
-name = "open_test"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [500.0, 500.0, 100.0]
-[mission]
-start = [10.0, 250.0, 95.0]
-goal = [300.0, 250.0, 5.0]
-waypoints = 5
-safety_margin = 1.0
-max_pitch_deg = 10.0
-"""
+OPEN = scene_toml(name="open_test", upper=(500, 500, 100), start=(10, 250, 95), goal=(300, 250, 5),
+                  waypoints=5, safety_margin=1.0, max_pitch_deg=10.0)  # fmt: skip
 
 # 90 m of depth to make good at 6 degrees needs 856 m of horizontal travel; six legs in a
 # 60 m x 60 m box have at most 6 * 85 m: no path of 5 waypoints is feasible.
-STEEP = """
-name = "steep_test"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [60.0, 60.0, 100.0]
-[mission]
-start = [10.0, 30.0, 95.0]
-goal = [50.0, 30.0, 5.0]
-waypoints = 5
-safety_margin = 1.0
-max_pitch_deg = 6.0
-"""
+STEEP = scene_toml(name="steep_test", upper=(60, 60, 100), start=(10, 30, 95), goal=(50, 30, 5),
+                   waypoints=5, safety_margin=1.0, max_pitch_deg=6.0)  # fmt: skip
 
 
 def angles_deg(W: np.ndarray):

@@ -7,29 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import box, scene_toml, sphere
 
 from auvopt import Scenario, ScenarioError, load_scenario
 from auvopt.planning.scenario import shipped_scenarios
 
-VALID = """
-name = "t"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [100.0, 100.0, 50.0]
-[mission]
-start = [5.0, 5.0, 10.0]
-goal = [95.0, 95.0, 10.0]
-waypoints = 3
-safety_margin = 2.0
-[[obstacles]]
-type = "sphere"
-center = [50.0, 50.0, 20.0]
-radius = 10.0
-[[obstacles]]
-type = "box"
-lower = [20.0, 60.0, 0.0]
-upper = [30.0, 70.0, 50.0]
-"""
+VALID = scene_toml(upper=(100, 100, 50), start=(5, 5, 10), goal=(95, 95, 10), waypoints=3,
+                   safety_margin=2.0, obstacles=[sphere((50, 50, 20), 10),
+                                                 box((20, 60, 0), (30, 70, 50))])  # fmt: skip
 
 
 def write(tmp_path, text, name="s.toml"):

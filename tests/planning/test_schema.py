@@ -5,13 +5,13 @@ table lists every key, and the defaults it shows are what a scenario without the
 import copy
 import math
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rtoml
 import xarray as xr
+from helpers import docs_hooks
 
 from auvopt import load_scenario
 from auvopt.planning import schema
@@ -245,19 +245,10 @@ def test_obstacle_keys_depend_on_the_type(tmp_path):
     assert schema.obstacle_types() == ("sphere", "box")
 
 
-def hooks():
-    sys.path.insert(0, str(ROOT))
-    try:
-        import docs_hooks
-    finally:
-        sys.path.remove(str(ROOT))
-    return docs_hooks
-
-
 def rendered_rows() -> dict[str, list[str]]:
     """The generated key table's rows: key name -> [type, unit, default, rule, meaning]."""
     rows = {}
-    for line in hooks().scenario_keys_markdown().splitlines():
+    for line in docs_hooks().scenario_keys_markdown().splitlines():
         m = re.match(r"\| `([^`]+)`(?: \(\w+\))? \| (.*) \|$", line)
         if m:
             rows[m[1]] = re.split(r"(?<!\\) \| ", m[2])
@@ -273,7 +264,7 @@ def test_rendered_table_lists_every_key_once_and_the_guide_shows_it():
     page = (ROOT / "docs" / "guide" / "scenario-format.md").read_text(encoding="utf-8")
     assert "<!-- auvopt:scenario-keys -->" in page
     assert "| `mission.safety_margin` |" not in page  # no hand-written copy of the table
-    assert "| `obstacles[].radius` (sphere) |" in hooks().expand_markers(page)
+    assert "| `obstacles[].radius` (sphere) |" in docs_hooks().expand_markers(page)
 
 
 def effective(s, name: str):

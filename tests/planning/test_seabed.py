@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import scene_toml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,17 +21,8 @@ from auvopt.planning.hazards import (
 from auvopt.planning.scenario import shipped_scenarios
 from auvopt.planning.seabed import Seabed
 
-BASE = """name = "t"
-[space]
-lower = [0.0, 0.0, 0.0]
-upper = [100.0, 100.0, 60.0]
-[mission]
-start = [5.0, 5.0, 20.0]
-goal = [95.0, 95.0, 20.0]
-waypoints = 2
-min_depth = 5.0
-min_altitude = 4.0
-"""
+BASE = scene_toml(upper=(100, 100, 60), start=(5, 5, 20), goal=(95, 95, 20), waypoints=2,
+                  min_depth=5.0, min_altitude=4.0)  # fmt: skip
 GRID = """[seabed]
 x = [0.0, 50.0, 100.0]
 y = [0.0, 100.0]

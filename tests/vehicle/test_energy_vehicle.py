@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import auvopt, scene_toml
 
 from auvopt import Scenario, simulate
 from auvopt.planning.scenario import ScenarioError
@@ -16,15 +16,8 @@ from auvopt.sim.simulate import WaypointsError
 from auvopt.vehicle.energy import EnergyParams
 from auvopt.vehicle.library import KNOT, REMUS_ENDURANCE, energy_params, vehicle_spec
 
-_SCENE = """name = "open"
-[space]
-lower = [-50.0, -50.0, 0.0]
-upper = [500.0, 50.0, 40.0]
-[mission]
-start = [0.0, 0.0, 20.0]
-goal = [400.0, 0.0, 20.0]
-waypoints = 1
-"""
+_SCENE = scene_toml(name="open", lower=(-50, -50, 0), upper=(500, 50, 40), start=(0, 0, 20),
+                    goal=(400, 0, 20), waypoints=1)  # fmt: skip
 
 
 def _scene(vehicle: str) -> Scenario:
@@ -106,20 +99,12 @@ def test_energy_plan_tracked_at_its_planned_speeds(tmp_path):
 
     scen = _write_unsteady(tmp_path)
 
-    def cli(*args):
-        return subprocess.run(
-            [sys.executable, "-m", "auvopt", *map(str, args)],
-            capture_output=True,
-            text=True,
-            timeout=900,
-        )
-
-    r = cli("plan", scen, "--objective", "energy", "--evals", "400", "--out", tmp_path,
-            "--no-figures")  # fmt: skip
+    r = auvopt("plan", scen, "--objective", "energy", "--evals", "400", "--out", tmp_path,
+               "--no-figures", timeout=900)  # fmt: skip
     assert r.returncode == 0, r.stderr
     traj = json.loads((tmp_path / "plan.json").read_text())["trajectory"]
     assert max(traj["speed"]) < 1.5 * 0.9  # slower than the cruise speed: the schedule matters
-    r = cli("track", tmp_path / "plan.json", "--no-figures")
+    r = auvopt("track", tmp_path / "plan.json", "--no-figures", timeout=900)
     assert r.returncode == 0, r.stderr
     planned = json.loads((tmp_path / "track.json").read_text())["planned"]
     assert planned["energy"] == pytest.approx(traj["energy"])

@@ -3,13 +3,12 @@ texts, clearance marks and input checks against independent computations."""
 
 import json
 import os
-import subprocess
-import sys
 
 import numpy as np
 import plotly
 import plotly.graph_objects as go
 import pytest
+from helpers import auvopt
 
 from auvopt.planning.scenario import Box, Scenario, Sphere, load_scenario
 from auvopt.sim import simulate
@@ -23,15 +22,9 @@ from auvopt.viz.scene3d import (
     nearest_obstacle_points,
 )
 
-RUNS_JSON = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "results", "space1", "runs.json")
-
-
-def auvopt(*args, cwd=None):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    return subprocess.run(
-        [sys.executable, "-m", "auvopt", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=600, env=env,
-    )  # fmt: skip
+RUNS_JSON = os.path.join(
+    os.path.dirname(__file__), "..", "..", "docs", "results", "space1", "runs.json"
+)
 
 
 @pytest.fixture(scope="module")

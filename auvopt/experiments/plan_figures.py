@@ -19,6 +19,10 @@ from auvopt.experiments.styles import path_style
 
 __all__ = ["convergence_figure", "paths_figure"]
 
+COLUMN_GAP = 0.15
+"""The gap between the 3D view and the top view (constrained layout's ``wspace``, a fraction
+of the mean column width): the 3D view's depth label keeps clear of the top view's y label."""
+
 
 def paths_figure(
     scenario,
@@ -30,7 +34,9 @@ def paths_figure(
     projections.  ``feasible[label] = False`` draws that path dashed with hollow markers and adds
     "INFEASIBLE" to its label; start (green triangle) and goal (red star) as in every figure."""
     fig = Figure(figsize=(14, 9.5), layout="constrained")
-    fig.get_layout_engine().set(wspace=0.08)
+    # the 3D view's depth label stands out of its cell, which the layout's padding does not
+    # clear: a column gap that does (on flat and deep spaces alike)
+    fig.get_layout_engine().set(wspace=COLUMN_GAP)
     gs = fig.add_gridspec(2, 2, height_ratios=[3, 1.25], width_ratios=[1.35, 1])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
     focus = np.vstack([np.asarray(P, dtype=float) for P in paths.values()]) if paths else None

@@ -47,6 +47,15 @@ Z_BINS_PER_ASPECT = 20
 axes are drawn to scale) gets at most ``max(2, round(this x ratio))`` depth tick intervals, so
 its labels do not overlap: a 2 km x 2 km x 200 m space gets 0, 100, 200."""
 
+MIN_Z_ASPECT = 0.15
+"""The 3D and side views draw the depth at least this fraction of the largest x-y extent: a
+flatter space (a 2 km x 2 km x 60 m survey box) has its vertical exaggerated by the 1-2-5 factor
+that reaches it, named in the depth label, so its depth axis has room for ticks and label and
+the path's climbs show."""
+
+AXIS_LABELS = ("x north (m)", "y east (m)", "z depth (m)")
+"""The labels of the NED axes x, y, z drawn to scale."""
+
 SPHERE_COLOR = "tab:gray"
 BOX_COLOR = "tab:brown"
 SEABED_COLOR = "peru"
@@ -260,19 +269,38 @@ def draw_obstacles_3d(
         )
 
 
+def vertical_exaggeration(extent) -> float:
+    """The factor (1, 2, 5, 10, 20, ...) the 3D and side views stretch the depth of a space of
+    ``extent`` (m, x y z) by: the least one that draws it at least :data:`MIN_Z_ASPECT` of the
+    largest horizontal extent; 1 (to scale) for a space that is deep enough."""
+    need = MIN_Z_ASPECT * max(extent[0], extent[1]) / extent[2]
+    if need <= 1:
+        return 1.0
+    decade = 10.0 ** np.floor(np.log10(need))
+    return float(next(k * decade for k in (1, 2, 5, 10) if k * decade >= need))
+
+
+def depth_label(stretch: float = 1.0) -> str:
+    """The depth axis' label, naming the vertical exaggeration ``stretch`` when there is one."""
+    return AXIS_LABELS[2] if stretch == 1 else f"z depth (m, vertical ×{stretch:g})"
+
+
 def setup_axes_3d(ax, scenario: Scenario, title: str = ""):
-    """Axis labels with units, the space as limits, equal aspect, depth increasing downward."""
+    """Axis labels with units, the space as limits, to scale (a flat space's depth stretched by
+    :func:`vertical_exaggeration`, named in the z label), depth increasing downward."""
     lo, hi = scenario.lower_array, scenario.upper_array
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(hi[2], lo[2])  # z is depth (NED): down is down
-    ax.set_box_aspect(hi - lo, zoom=1.15)
-    ratio = (hi[2] - lo[2]) / max(hi[0] - lo[0], hi[1] - lo[1])
+    extent = hi - lo
+    stretch = vertical_exaggeration(extent)
+    ax.set_box_aspect((extent[0], extent[1], stretch * extent[2]), zoom=1.15)
+    ratio = stretch * extent[2] / max(extent[0], extent[1])
     if ratio < 0.45:
         ax.zaxis.set_major_locator(MaxNLocator(nbins=max(2, round(Z_BINS_PER_ASPECT * ratio))))
-    ax.set_xlabel("x north (m)", labelpad=8)
-    ax.set_ylabel("y east (m)", labelpad=8)
-    ax.set_zlabel("z depth (m)", labelpad=4)
+    ax.set_xlabel(AXIS_LABELS[0], labelpad=8)
+    ax.set_ylabel(AXIS_LABELS[1], labelpad=8)
+    ax.set_zlabel(depth_label(stretch), labelpad=4)
     ax.view_init(elev=28, azim=-60)
     if title:
         ax.set_title(title)
@@ -281,7 +309,8 @@ def setup_axes_3d(ax, scenario: Scenario, title: str = ""):
 def draw_obstacles_2d(
     ax, scenario: Scenario, plane: str, inflated: bool = False, alpha=0.3, ranking=None
 ):
-    """Obstacle outlines projected on ``plane`` ("xy", "xz" or "yz"), to scale.
+    """Obstacle outlines projected on ``plane`` ("xy", "xz" or "yz"), to scale (a side view of
+    a flat space with its depth stretched by :func:`vertical_exaggeration`, named in its label).
 
     Above ``SMALL_SCENE`` obstacles: two merged collections, of the first ``MAX_2D`` obstacles of
     ``ranking`` (:func:`obstacle_ranking`; default: ranked against the start-goal line)."""
@@ -329,10 +358,10 @@ def draw_obstacles_2d(
                     (lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], color=BOX_COLOR, alpha=alpha
                 )
             )
-    names = {0: "x north (m)", 1: "y east (m)", 2: "z depth (m)"}
     lo, hi = scenario.lower_array, scenario.upper_array
+    stretch = vertical_exaggeration(hi - lo) if j == 2 else 1.0
     ax.set_xlim(lo[i], hi[i])
     ax.set_ylim((hi[j], lo[j]) if j == 2 else (lo[j], hi[j]))
-    ax.set_aspect("equal")
-    ax.set_xlabel(names[i])
-    ax.set_ylabel(names[j])
+    ax.set_aspect(stretch)
+    ax.set_xlabel(AXIS_LABELS[i])
+    ax.set_ylabel(depth_label(stretch) if j == 2 else AXIS_LABELS[j])

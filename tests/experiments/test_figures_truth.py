@@ -3,11 +3,12 @@ side views, verified and failed Monte Carlo flights in panels of their own, and 
 sees the path — each checked against an independent computation."""
 
 import numpy as np
+import pytest
 from matplotlib.collections import PolyCollection
 
 from auvopt.experiments.plan_figures import paths_figure
 from auvopt.experiments.robust_figures import fan_figure
-from auvopt.experiments.scene import draw_seabed_side
+from auvopt.experiments.scene import MIN_Z_ASPECT, draw_seabed_side, vertical_exaggeration
 from auvopt.experiments.styles import COLORS, path_style
 from auvopt.planning.scenario import Box, Scenario, Sphere, load_scenario
 from auvopt.viz import figure
@@ -112,3 +113,31 @@ def test_fan_puts_verified_and_failed_flights_in_panels_of_their_own():
                                 strict=True):  # fmt: skip
         flights = [ln for ln in ax.get_lines() if ln.get_color() == colour]
         assert len(flights) == want  # each panel holds only its own group
+
+
+@pytest.mark.parametrize(
+    ("extent", "stretch"),
+    [((500, 500, 100), 1), ((2000, 2000, 60), 5), ((5000, 5000, 30), 50), ((1000, 100, 100), 2)],
+)
+def test_a_flat_space_is_drawn_with_a_named_vertical_exaggeration_and_labels_clear(extent, stretch):
+    """The depth drawn at least MIN_Z_ASPECT of the widest side (by hand: 2 km / 60 m needs 5),
+    the factor in both depth labels; the 3D view's depth label clear of the top view's y label
+    (they touched on a 2 km x 2 km x 60 m space)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    ext = tuple(float(e) for e in extent)
+    assert vertical_exaggeration(np.array(ext)) == stretch
+    assert stretch * ext[2] >= MIN_Z_ASPECT * max(ext[:2]) or stretch == 1
+    sc = Scenario("flat", (0.0, 0.0, 0.0), ext, (0.05 * ext[0], 0.05 * ext[1], 0.5 * ext[2]),
+                  (0.95 * ext[0], 0.95 * ext[1], 0.5 * ext[2]), 2)  # fmt: skip
+    fig = paths_figure(sc, {"line": np.linspace(sc.start, sc.goal, 4)})
+    FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    ax3, top, side = fig.axes[:3]
+    shown = "z depth (m)" if stretch == 1 else f"z depth (m, vertical ×{stretch})"
+    assert ax3.get_zlabel() == side.get_ylabel() == shown
+    assert side.get_aspect() == stretch and top.get_aspect() == 1
+    renderer = fig.canvas.get_renderer()
+    zlabel = ax3.zaxis.label.get_window_extent(renderer)
+    ylabel = top.yaxis.label.get_window_extent(renderer)
+    assert ylabel.x0 - zlabel.x1 > 20  # pixels between the two labels

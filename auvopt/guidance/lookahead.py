@@ -20,6 +20,8 @@ path → ``θ_d > β_k`` (nose up, climb).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import casadi as ca
 import numpy as np
 
@@ -36,29 +38,15 @@ __all__ = [
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 
 
-class _NumpyOps:
-    sin, cos, atan, sqrt = np.sin, np.cos, np.arctan, np.sqrt
-    atan2 = staticmethod(np.arctan2)
-
-    @staticmethod
-    def logical_or(a, b):
-        return np.logical_or(a, b)
-
-    @staticmethod
-    def if_else(c, a, b):
-        return np.where(c, a, b)
-
-
-class _CasadiOps:
-    sin, cos, atan, sqrt, atan2 = ca.sin, ca.cos, ca.atan, ca.sqrt, ca.atan2
-
-    @staticmethod
-    def logical_or(a, b):
-        return ca.logic_or(a, b)
-
-    @staticmethod
-    def if_else(c, a, b):
-        return ca.if_else(c, a, b)
+_NUMPY_OPS = SimpleNamespace(
+    sin=np.sin, cos=np.cos, atan=np.arctan, sqrt=np.sqrt, atan2=np.arctan2,
+    logical_or=np.logical_or, if_else=np.where,
+)  # fmt: skip
+_CASADI_OPS = SimpleNamespace(
+    sin=ca.sin, cos=ca.cos, atan=ca.atan, sqrt=ca.sqrt, atan2=ca.atan2,
+    logical_or=ca.logic_or, if_else=ca.if_else,
+)  # fmt: skip
+"""The operations a guidance formula uses, numpy's and CasADi's under the same names."""
 
 
 def ops_for(*args):
@@ -66,8 +54,8 @@ def ops_for(*args):
     argument is symbolic or a ``DM``, else numpy's, so one guidance formula serves both."""
     for a in args:
         if isinstance(a, _CASADI_TYPES):
-            return _CasadiOps
-    return _NumpyOps
+            return _CASADI_OPS
+    return _NUMPY_OPS
 
 
 def wrap(a):

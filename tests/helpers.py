@@ -1,5 +1,6 @@
 """What several test files share: the command line in a subprocess, a scenario's TOML text
-built from its parts, the geographic test scene, the PNG check and the docs hooks.
+built from its parts, the geographic test scene, the PNG check, the docs hooks and a polyline's
+largest turn and pitch.
 
 Importable as ``helpers`` from any test folder (``tests/`` is on ``sys.path`` through
 ``tests/conftest.py``, as for ``chromium``).

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import box, scene_toml, sphere
+from helpers import box, scene_toml, sphere, toml_text
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -433,17 +433,11 @@ def test_a_lat_lon_seabed_drawn_to_the_space_edges_is_accepted(tmp_path):
     xr.Dataset(
         {"elevation": (("lat", "lon"), -np.full((3, 4), 40.0))}, coords={"lat": lat, "lon": lon}
     ).to_netcdf(tmp_path / "bed.nc")
-    text = f"""[space]
-lower = {_vec([*lo, 0.0])}
-upper = {_vec([*hi, 30.0])}
-[mission]
-start = [50.0, 50.0, 10.0]
-goal = [300.0, 300.0, 10.0]
-waypoints = 2
-[seabed]
-file = "bed.nc"
-origin = [{lat0!r}, {lon0!r}]
-"""
+    text = toml_text({
+        "space": {"lower": [*lo.tolist(), 0.0], "upper": [*hi.tolist(), 30.0]},
+        "mission": {"start": [50.0, 50.0, 10.0], "goal": [300.0, 300.0, 10.0], "waypoints": 2},
+        "seabed": {"file": "bed.nc", "origin": [lat0, lon0]},
+    })  # fmt: skip
     (tmp_path / "s.toml").write_text(text)
     sc = load_scenario(tmp_path / "s.toml")
     assert np.max(np.abs(sc.seabed.x - gx)) < 1e-8

@@ -47,7 +47,7 @@ Z_BINS_PER_ASPECT = 20
 axes are drawn to scale) gets at most ``max(2, round(this x ratio))`` depth tick intervals, so
 its labels do not overlap: a 2 km x 2 km x 200 m space gets 0, 100, 200."""
 
-MIN_Z_ASPECT = 0.15
+MIN_Z_ASPECT = 0.1
 """The 3D and side views draw the depth at least this fraction of the largest x-y extent: a
 flatter space (a 2 km x 2 km x 60 m survey box) has its vertical exaggerated by the 1-2-5 factor
 that reaches it, named in the depth label, so its depth axis has room for ticks and label and

@@ -117,12 +117,18 @@ def test_fan_puts_verified_and_failed_flights_in_panels_of_their_own():
 
 @pytest.mark.parametrize(
     ("extent", "stretch"),
-    [((500, 500, 100), 1), ((2000, 2000, 60), 5), ((5000, 5000, 30), 50), ((1000, 100, 100), 2)],
+    [
+        ((500, 500, 100), 1),
+        ((2000, 2000, 200), 1),
+        ((2000, 2000, 60), 5),
+        ((5000, 5000, 30), 20),
+        ((1000, 100, 50), 2),
+    ],
 )
 def test_a_flat_space_is_drawn_with_a_named_vertical_exaggeration_and_labels_clear(extent, stretch):
-    """The depth drawn at least MIN_Z_ASPECT of the widest side (by hand: 2 km / 60 m needs 5),
-    the factor in both depth labels; the 3D view's depth label clear of the top view's y label
-    (they touched on a 2 km x 2 km x 60 m space)."""
+    """The depth drawn at least MIN_Z_ASPECT of the widest side (by hand: 0.1 x 2 km / 60 m =
+    3.3, so 5), the factor in both depth labels; the 3D view's depth label clear of the top
+    view's y label (they touched on a 2 km x 2 km x 60 m space)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     ext = tuple(float(e) for e in extent)

@@ -109,7 +109,7 @@ def _param_value(text: str):
         return text.strip()
 
 
-def _params(items, names: list[str]) -> dict[str, dict]:
+def parse_params(items, names: list[str]) -> dict[str, dict]:
     """``--param [ALGORITHM:]KEY=VALUE`` items -> ``{algorithm: {key: value}}``: without a
     prefix, for every algorithm in ``names``."""
     out: dict[str, dict] = {}
@@ -176,7 +176,7 @@ def cmd_plan(args) -> int:
             seed=args.seed,
             encoding=args.encoding,
             sampling=args.sampling,
-            params=_params(args.param, [args.algorithm]).get(args.algorithm),
+            params=parse_params(args.param, [args.algorithm]).get(args.algorithm),
             n_waypoints=args.waypoints,
             objective=args.objective,
             on_generation=bar.update,
@@ -507,7 +507,7 @@ def cmd_compare(args) -> int:
             budget=budget,
             pop_size=args.pop,
             seed=args.seed,
-            params=_params(args.param, names),
+            params=parse_params(args.param, names),
             n_waypoints=args.waypoints,
             on_generation=bar.update,
         )

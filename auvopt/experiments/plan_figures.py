@@ -17,7 +17,7 @@ from auvopt.experiments.scene import (
 )
 from auvopt.experiments.styles import path_style
 
-__all__ = ["convergence_figure", "paths_figure"]
+__all__ = ["convergence_figure", "paths_figure", "step_interp"]
 
 COLUMN_GAP = 0.15
 """The gap between the 3D view and the top view (constrained layout's ``wspace``, a fraction
@@ -99,7 +99,7 @@ def convergence_figure(
     finals = []
     for label, runs in curves.items():
         grid = np.unique(np.concatenate([np.asarray(e) for e, _ in runs]))
-        values = np.array([_step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])
+        values = np.array([step_interp(grid, np.asarray(e), np.asarray(h)) for e, h in runs])
         q25, median, q75 = np.nanpercentile(values, [25, 50, 75], axis=0)
         finals.append(np.nanmin(values[:, -1]))
         n = f"{label} (median of {len(runs)})" if len(runs) > 1 else f"{label} (1 run)"
@@ -125,7 +125,9 @@ def convergence_figure(
     return fig
 
 
-def _step_interp(grid, evals, values):
+def step_interp(grid, evals, values):
+    """A run's best-so-far ``values`` (recorded at evaluation counts ``evals``) read at every
+    count of ``grid``: the last value recorded at or before it, NaN before the first."""
     idx = np.searchsorted(evals, grid, side="right") - 1
     out = np.where(idx >= 0, values[np.clip(idx, 0, None)], np.nan)
     return out

@@ -26,6 +26,7 @@ __all__ = [
     "margin_checks",
     "margins_kept",
     "obstacle_distances",
+    "point_distances",
     "seabed_clearances",
     "surface_clearances",
 ]
@@ -68,7 +69,9 @@ class MarginCheck:
 
 
 @numba.njit(cache=True, parallel=True)
-def _point_distances(P, centres, radii, lo, hi, out):
+def point_distances(P, centres, radii, lo, hi, out):
+    """Write into ``out[i]`` the signed distance (m) from point ``P[i]`` to the nearest of the
+    spheres ``(centres, radii)`` and boxes ``(lo, hi)`` (negative inside), in parallel."""
     n = radii.shape[0] + lo.shape[0]
     for i in numba.prange(P.shape[0]):
         best = math.inf
@@ -95,7 +98,7 @@ def obstacle_distances(points: np.ndarray, scenario) -> np.ndarray:
     if len(P) and scenario.n_obstacles >= BROADPHASE_FROM:
         return build_grid(centres, radii, lo, hi).signed_distances(P)
     if len(P) and (len(radii) or len(lo)):
-        _point_distances(
+        point_distances(
             P,
             np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3),
             np.ascontiguousarray(radii, dtype=np.float64),

@@ -10,7 +10,7 @@ import pytest
 
 import auvopt
 from auvopt.algorithms.improved_spso import SPEC_DEFAULTS
-from auvopt.cli import _params
+from auvopt.cli import parse_params
 from auvopt.experiments.registry import (
     ABLATIONS,
     ALGORITHMS,
@@ -64,16 +64,16 @@ def test_n_waypoints_overrides_the_scenario():
 
 
 def test_param_items():
-    assert _params(["w_start=0.8", "mutation=false", "topology=ring"], ["pso"]) == {
+    assert parse_params(["w_start=0.8", "mutation=false", "topology=ring"], ["pso"]) == {
         "pso": {"w_start": 0.8, "mutation": False, "topology": "ring"}
     }
-    assert _params(["de:CR=0.5", "pop_size=20"], ["de", "ga"]) == {
+    assert parse_params(["de:CR=0.5", "pop_size=20"], ["de", "ga"]) == {
         "de": {"CR": 0.5, "pop_size": 20},
         "ga": {"pop_size": 20},
     }
     for bad in ("w", "=3", "cmaes:sigma=1"):
         with pytest.raises(ValueError, match="--param"):
-            _params([bad], ["pso"])
+            parse_params([bad], ["pso"])
 
 
 def _cli(*args):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from auvopt.experiments.output import AtomicOutput, json_safe
-from auvopt.experiments.plan_figures import _step_interp
+from auvopt.experiments.plan_figures import step_interp
 from auvopt.experiments.registry import UnknownAlgorithmError, algorithm_keywords, make_algorithm
 from auvopt.experiments.runner import Budget, compare, plan
 from auvopt.experiments.tables import markdown_table, summary_rows, to_csv
@@ -103,7 +103,7 @@ def test_json_safe():
 
 
 def test_step_interp():
-    got = _step_interp(np.array([10, 20, 30, 40]), np.array([20, 40]), np.array([5.0, 3.0]))
+    got = step_interp(np.array([10, 20, 30, 40]), np.array([20, 40]), np.array([5.0, 3.0]))
     assert np.isnan(got[0]) and got[1:].tolist() == [5.0, 5.0, 3.0]
 
 

@@ -243,7 +243,7 @@ def test_both_tiers_are_used_and_bit_identical():
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n_sph=st.integers(0, 80), n_box=st.integers(0, 80))
 def test_signed_distances_match_the_brute_force_loop(seed, n_sph, n_box):
-    from auvopt.sim.margins import _point_distances
+    from auvopt.sim.margins import point_distances
 
     sc, sr, lo, hi = _obstacles(seed, n_sph, n_box, size=6.0)
     grid = build_grid(sc, sr, lo, hi)
@@ -253,7 +253,7 @@ def test_signed_distances_match_the_brute_force_loop(seed, n_sph, n_box):
     P[::50] = rng.uniform(-300, 400, (8, 3))
     ref = np.full(len(P), np.inf)
     if n_sph + n_box:
-        _point_distances(P, sc, sr, lo, hi, ref)
+        point_distances(P, sc, sr, lo, hi, ref)
     got = grid.signed_distances(P)
     assert np.array_equal(got, ref)
     if n_sph + n_box:

@@ -152,7 +152,7 @@ def test_large_scene_margin_distances_use_the_grid_and_equal_the_full_loop():
     c, r = sc.sphere_arrays(inflated=False)
     lo, hi = sc.box_arrays(inflated=False)
     ref = np.full(len(P), np.inf)
-    margins._point_distances(P, c, r, lo.reshape(-1, 3), hi.reshape(-1, 3), ref)
+    margins.point_distances(P, c, r, lo.reshape(-1, 3), hi.reshape(-1, 3), ref)
     got = margins.obstacle_distances(P, sc)
     assert np.array_equal(got, ref) and (got < sc.safety_margin).any()  # the path grazes some
     assert got.min() == obstacle_clearance(P, sc)

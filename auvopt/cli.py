@@ -249,28 +249,14 @@ def _read_plan(args):
     """``(plan JSON, scenario, waypoints)`` of ``args.plan``, the scenario flown by
     ``--vehicle``/``--speed``; its implausible values are warned about for the speed it is
     flown at (the vehicle's)."""
-    import numpy as np
-
-    from auvopt.planning.datafiles import scenario_from_document
+    from auvopt.planning.datafiles import plan_document
     from auvopt.planning.plausibility import warn_implausible
     from auvopt.sim.vehicle_settings import settings_for_vehicle
 
     p = Path(args.plan)
     data = read_json_object(p, "written by 'auvopt plan'", BadInputError)
-    for key in ("scenario_toml", "waypoints"):
-        if key not in data:
-            raise BadInputError(f"{p}: key {key!r} missing (not a plan written by 'auvopt plan')")
-    try:
-        W = np.asarray(data["waypoints"], dtype=float)
-    except (TypeError, ValueError):
-        shown = str(data["waypoints"])[:60]
-        raise BadInputError(f"{p}: waypoints = {shown}: not numbers") from None
-    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.isfinite(W).all():
-        raise BadInputError(f"{p}: waypoints: expected a list of >= 2 finite [x, y, z] points")
-    if not isinstance(data["scenario_toml"], str):
-        shown = json.dumps(data["scenario_toml"])[:60]
-        raise BadInputError(f"{p}: scenario_toml = {shown}: must be a string of TOML text")
-    scenario = _with_vehicle(scenario_from_document(data, p), args)  # with the plan's data files
+    scenario, W = plan_document(data, p, BadInputError)  # with the plan's data files
+    scenario = _with_vehicle(scenario, args)
     warn_implausible(scenario, settings_for_vehicle(scenario.vehicle).u_d)  # the speed it flies
     return data, scenario, W
 

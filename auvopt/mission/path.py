@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from auvopt.errors import InputError, read_json_object
+from auvopt.planning.datafiles import plan_document
 from auvopt.planning.frame import GeoFrame
 from auvopt.planning.scenario import Scenario
 from auvopt.vehicle.library import cruise_speed
@@ -89,18 +90,7 @@ def _read_json(path: Path) -> dict:
 
 
 def _from_plan_dict(data: dict, name: str, origin, verified) -> MissionPath:
-    for key in ("scenario_toml", "waypoints"):
-        if key not in data:
-            raise ExportError(f"{name}: key {key!r} missing (not a plan written by 'auvopt plan')")
-    try:
-        W = np.asarray(data["waypoints"], dtype=float)
-    except (TypeError, ValueError):
-        raise ExportError(
-            f"{name}: waypoints = {str(data['waypoints'])[:60]}: not numbers"
-        ) from None
-    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.isfinite(W).all():
-        raise ExportError(f"{name}: waypoints: expected a list of >= 2 finite [x, y, z] points")
-    scenario = Scenario.from_toml(data["scenario_toml"], source=f"{name}:scenario_toml")
+    scenario, W = plan_document(data, name, ExportError)  # with the plan's data files
     speed = cruise_speed(scenario.vehicle)
     frame = _origin_frame(scenario, origin, name)
     return MissionPath(scenario, W, speed, frame, verified, scenario.name)

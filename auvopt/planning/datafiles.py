@@ -39,6 +39,7 @@ __all__ = [
     "DataFileError",
     "embed_data_files",
     "materialize_data_files",
+    "plan_document",
     "scenario_from_document",
 ]
 
@@ -173,3 +174,26 @@ def scenario_from_document(data: dict, path: str | Path):
         raise InputError(f"{path}: scenario_toml = {shown}: must be a string of TOML text")
     files = materialize_data_files(data.get("data_files"), str(path), path.resolve().parent)
     return Scenario.from_toml(text, source=f"{path}:scenario_toml", files=files)
+
+
+def plan_document(data: dict, path: str | Path, error=InputError):
+    """``(scenario, waypoints)`` of a plan JSON document ``data`` read from ``path``: its
+    ``scenario_toml`` with the data files it carries and its ``(n, 3)`` waypoints (m), checked:
+    ``error`` (an :class:`~auvopt.errors.InputError` subclass) names the file and the key."""
+    import numpy as np
+
+    for key in ("scenario_toml", "waypoints"):
+        if key not in data:
+            raise error(f"{path}: key {key!r} missing (not a plan written by 'auvopt plan')")
+    try:
+        W = np.asarray(data["waypoints"], dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{path}: waypoints = {str(data['waypoints'])[:60]}: not numbers") from None
+    if W.ndim != 2 or W.shape[1] != 3 or W.shape[0] < 2 or not np.isfinite(W).all():
+        raise error(f"{path}: waypoints: expected a list of >= 2 finite [x, y, z] points")
+    try:
+        return scenario_from_document(data, path), W
+    except error:
+        raise
+    except InputError as e:
+        raise error(str(e)) from None

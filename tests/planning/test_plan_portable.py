@@ -102,6 +102,12 @@ def test_plan_tracks_from_another_folder_after_the_original_is_deleted(tmp_path)
                "--out", elsewhere / "robust", cwd=elsewhere)  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
     assert json.loads((elsewhere / "robust" / "robust.json").read_text())["samples"] == 4
+    r = auvopt("export", moved / "plan.json", "--origin", "43.0,5.0", "--format", "geojson",
+               "--out", elsewhere / "mission.geojson", cwd=elsewhere)  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr  # the mission's scene from the plan's own files
+    exported = json.loads((elsewhere / "mission.geojson").read_text())
+    points = [f for f in exported["features"] if f["geometry"]["type"] == "Point"]
+    assert len(points) == len(data["waypoints"])
 
 
 def test_large_data_files_are_pinned_by_hash_relative_to_the_plan(tmp_path):

@@ -68,6 +68,10 @@ scene, one round against three (with ``polish_share`` 0.75 and a two-round refin
 fitness within 0.01 % on every scene (narrow 0.07 % lower), the first pass a third as long."""
 REFINE_MAX_ITER = 50
 """IPOPT iteration limit per round of the refinement (a budget may lower it)."""
+EXACT_REFINE_MIN_ITER = 20
+"""Exact-Hessian IPOPT iterations a round that an ``"exact"`` call of the refinement
+(``Hybrid(refine_hessians=...)``) must be able to afford; with less work left (a small budget)
+it is skipped, or made with L-BFGS when it is the refinement's first call."""
 MIN_POLISH_ITERATIONS = 6
 """IPOPT iterations a first-pass polish call should get at least; a small budget polishes fewer
 starts (the best by exact evaluation) rather than starving all of them."""
@@ -189,6 +193,7 @@ class Hybrid(Algorithm):
         roadmap: RoadmapSettings | bool = True,
         route_starts: int = 2,
         polish_hessian: str = "limited-memory",
+        refine_hessians: tuple[str, ...] | list[str] = ("limited-memory", "exact"),
         **kwargs,
     ):
         check_pymoo_kwargs(type(self).__name__, kwargs)
@@ -212,6 +217,15 @@ class Hybrid(Algorithm):
             raise ValueError(
                 f"polish_hessian = {polish_hessian!r}: must be one of {', '.join(HESSIANS)}"
             )
+        if (
+            not isinstance(refine_hessians, (tuple, list))
+            or not refine_hessians
+            or any(h not in HESSIANS for h in refine_hessians)
+        ):
+            raise ValueError(
+                f"refine_hessians = {refine_hessians!r}: must be a non-empty sequence of "
+                f"{', '.join(HESSIANS)}"
+            )
         if roadmap is True:
             roadmap = RoadmapSettings()
         if roadmap is not False and not isinstance(roadmap, RoadmapSettings):
@@ -231,6 +245,7 @@ class Hybrid(Algorithm):
         self.roadmap = roadmap or None
         self.route_starts = route_starts if self.roadmap else 0
         self.polish_hessian = polish_hessian
+        self.refine_hessians = tuple(refine_hessians)
         self.routes: list[np.ndarray] = []
         self.n_max_evals = None
         self.inner = None
@@ -250,6 +265,7 @@ class Hybrid(Algorithm):
             "roadmap": None if self.roadmap is None else dataclasses.asdict(self.roadmap),
             "route_starts": self.route_starts,
             "polish_hessian": self.polish_hessian,
+            "refine_hessians": list(self.refine_hessians),
         }
 
     def polish_budget(self, n_evals: int | None = None) -> int:
@@ -495,6 +511,7 @@ class Hybrid(Algorithm):
         pool = np.concatenate([cands, routes, spirals, lines])
         kinds = ["swarm"] * len(cands) + ["route"] * len(routes) + ["helix"] * len(spirals)
         kinds += ["line"] * len(lines)
+        pool, kinds = _distinct(pool, kinds)
         starts, kinds = self._affordable(pool, kinds)
         results, origin = [], []
         for i, x in enumerate(starts):
@@ -510,11 +527,23 @@ class Hybrid(Algorithm):
             V = np.array([r.report.V for r in results])
             i_best = int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))
             best = results[i_best]
-            refined = self._budgeted_polish(
-                best.x, REFINE_TOL, self.polish_rounds, REFINE_MAX_ITER, 1
-            )
-            if refined is not None:
-                results.append(refined)
+            refined = None
+            for j, hessian in enumerate(self.refine_hessians):
+                hessian = self._refinement_hessian(hessian, first=refined is None)
+                if hessian is None:
+                    continue
+                r = self._budgeted_polish(
+                    (refined or best).x,
+                    REFINE_TOL,
+                    self.polish_rounds,
+                    REFINE_MAX_ITER,
+                    len(self.refine_hessians) - j,
+                    hessian,
+                )
+                if r is None:
+                    break
+                results.append(r)
+                refined = r
             final_x, kind = (refined or best).x, origin[i_best]
         elif self._best is not None or not len(cands):  # a rescue round that polished nothing
             self.pop = self.opt = self._best[4]
@@ -575,14 +604,29 @@ class Hybrid(Algorithm):
         order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])), kind="stable")
         return starts[order[:k]], [kinds[i] for i in order[:k]]
 
-    def _budgeted_polish(self, x, tol, rounds, max_iter, calls_left):
+    def _refinement_hessian(self, hessian: str, first: bool) -> str | None:
+        """IPOPT's Hessian for a refinement call: ``hessian``, unless it is ``"exact"`` and
+        the work left buys fewer than :data:`EXACT_REFINE_MIN_ITER` exact iterations a round (a
+        small budget): then L-BFGS for the ``first`` call of the refinement, else None (the call
+        is skipped)."""
+        if hessian != "exact" or self._limit is None:
+            return hessian
+        left = self._limit - self.evaluator.n_eval - polish_eval_cap(self.polish_rounds) - 1
+        per_round = left // (self.polish_rounds * self._iteration_work("exact"))
+        if per_round >= EXACT_REFINE_MIN_ITER:
+            return "exact"
+        return "limited-memory" if first else None
+
+    def _budgeted_polish(self, x, tol, rounds, max_iter, calls_left, hessian=None):
         """Polish ``x`` in ``rounds`` NLP solves of at most ``max_iter`` IPOPT iterations each,
-        within an equal share of the work left among ``calls_left`` calls (counted in
-        ``evaluator.n_eval``); None if it does not fit."""
+        IPOPT's Hessian ``hessian`` (default :attr:`polish_hessian`), within an equal share of
+        the work left among ``calls_left`` calls (counted in ``evaluator.n_eval``); None if it
+        does not fit."""
+        hessian = hessian or self.polish_hessian
         exact = polish_eval_cap(rounds) + 1  # + the final re-evaluation
         if self._limit is not None:
             left = (self._limit - self.evaluator.n_eval) // calls_left - exact
-            max_iter = min(max_iter, left // (rounds * self._iteration_work()))
+            max_iter = min(max_iter, left // (rounds * self._iteration_work(hessian)))
             if max_iter < 1:
                 return None
         while True:
@@ -592,7 +636,7 @@ class Hybrid(Algorithm):
                 rounds=rounds,
                 tol=tol,
                 max_iter=int(max_iter),
-                hessian=self.polish_hessian,
+                hessian=hessian,
             )
             if self._limit is None or r.work <= left + exact - 1:
                 break
@@ -602,12 +646,12 @@ class Hybrid(Algorithm):
         self.evaluator.n_eval += r.work
         return r
 
-    def _iteration_work(self) -> int:
-        """Worst-case equivalent evaluations of one IPOPT iteration
-        (:mod:`~auvopt.planning.effort`): :data:`ITERATION_COST` points, a gradient, and a
-        Hessian unless it is approximated."""
+    def _iteration_work(self, hessian: str | None = None) -> int:
+        """Worst-case equivalent evaluations of one IPOPT iteration with ``hessian`` (default
+        :attr:`polish_hessian`; :mod:`~auvopt.planning.effort`): :data:`ITERATION_COST`
+        points, a gradient, and a Hessian unless it is approximated."""
         n_var = self.problem.n_var
-        hess = n_var * (n_var + 1) // 2 if self.polish_hessian == "exact" else 0
+        hess = n_var * (n_var + 1) // 2 if (hessian or self.polish_hessian) == "exact" else 0
         return ITERATION_COST + (n_var + 1) + hess
 
     def _set_optimum(self):
@@ -620,6 +664,17 @@ def _deb_better(f1: float, v1: float, f2: float, v2: float) -> bool:
     if ok1 != ok2:
         return ok1
     return f1 < f2 if ok1 else v1 < v2
+
+
+def _distinct(starts: np.ndarray, kinds: list) -> tuple[np.ndarray, list]:
+    """``starts`` without repeats (the swarm's best is often a converted route, unmoved): the
+    polish is deterministic, so a repeated start would only repeat its work."""
+    keep = [
+        i
+        for i in range(len(starts))
+        if not any(np.array_equal(starts[i], starts[j]) for j in range(i))
+    ]
+    return starts[keep], [kinds[i] for i in keep]
 
 
 class _Done:

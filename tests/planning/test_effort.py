@@ -73,8 +73,12 @@ def test_hybrid_counts_the_polish_work_within_the_budget(budget, hessian):
     assert algo.evaluator.n_eval == (
         algo.data["global_evals"] + algo.data["ranking_evals"] + work + 1
     )
-    hessians = sum(r.nlp_calls["n_call_nlp_hess_l"] for r in algo.data["polish"])
-    assert (hessians > 0) == (hessian == "exact")
+    n_first = len(algo.data["candidates"])
+    hessians = [r.nlp_calls["n_call_nlp_hess_l"] for r in algo.data["polish"]]
+    assert (sum(hessians[:n_first]) > 0) == (hessian == "exact")  # the first pass
+    # the refinement (L-BFGS, then the exact Hessian) ends with an exact call only when the
+    # budget affords EXACT_REFINE_MIN_ITER exact iterations a round: at 30,000, not at 3,000
+    assert (hessians[-1] > 0) == (budget == 30000)
     if budget == 3000 and hessian == "exact":
         # 2,250 cannot give every start 6 IPOPT iterations at 15 + 1 + 120 + 3 a Hessian
         # iteration (and leave as much for the refinement): the best one only

@@ -13,8 +13,10 @@ ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, on two
 the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), and on
 ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (one NLP solve each, IPOPT tolerance
-:data:`FIRST_PASS_TOL`) — then refines the best of these by the exact §4 evaluation (tolerance
-:data:`REFINE_TOL`, ``polish_rounds`` re-linearisations) and returns it.  The polish is
+:data:`FIRST_PASS_TOL`; a start repeated is polished once) — then refines the best of these
+by the exact §4 evaluation (tolerance :data:`REFINE_TOL`, ``polish_rounds`` re-linearisations),
+in a chain of calls each started on the one before's result: L-BFGS, then CasADi's exact Hessian
+(``refine_hessians``), and returns the end of the chain.  The polish is
 deterministic, so a run is reproducible from its seed.  While the result is infeasible and the
 budget lasts, rescue rounds plan other routes, restart the swarm and polish again (see
 :class:`Hybrid`).
@@ -135,9 +137,17 @@ class Hybrid(Algorithm):
     route_starts
         How many of the converted routes (best first, Deb's rules) are polished (default 2).
     polish_hessian
-        IPOPT's Hessian in every polish call (:data:`~auvopt.planning.polish.HESSIANS`):
-        ``"limited-memory"`` (default; L-BFGS, no Hessian work to pay, so a budget polishes
-        every start) or ``"exact"`` (CasADi's Hessian, as before this option existed).
+        IPOPT's Hessian in every first-pass polish call
+        (:data:`~auvopt.planning.polish.HESSIANS`): ``"limited-memory"`` (default; L-BFGS, no
+        Hessian work to pay, so a budget polishes every start) or ``"exact"`` (CasADi's Hessian).
+    refine_hessians
+        IPOPT's Hessian of each call of the refinement, in turn, each call started on the
+        previous one's result (default ``("limited-memory", "exact")``).  L-BFGS stops at its
+        iteration limit short of the optimum in a forest of spheres, where the exact Hessian
+        converges in as many iterations; started on the L-BFGS result, the exact call never
+        returns a worse path (the polish keeps only an exact improvement).  An ``"exact"`` call
+        is skipped when the work left cannot buy :data:`EXACT_REFINE_MIN_ITER` exact iterations a
+        round (made with L-BFGS if it is the first).  Measured in ``docs/guide/comparisons.md``.
 
     Budget, in equivalent evaluations (exact ones plus the NLP's, :mod:`auvopt.planning.effort`):
     with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``
@@ -155,7 +165,8 @@ class Hybrid(Algorithm):
     polish's work comes on top.  ``evaluator.n_eval`` counts all the work.  ``res.X``/``res.F``
     are the returned path; ``res.algorithm.data`` holds ``raw_X``, ``raw_F`` (the global
     stage's best), ``candidates`` (the starts polished),
-    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept),
+    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept: the first
+    pass's, one per start in ``candidates``, then the refinement's),
     ``global_evals`` (the global stage's evaluations), ``ranking_evals`` (the exact evaluations
     that ranked the polish's starts), ``polish_work`` (the polish calls'
     equivalent evaluations; the final re-evaluation is one more; these are the first round's, the
@@ -626,7 +637,9 @@ class Hybrid(Algorithm):
         exact = polish_eval_cap(rounds) + 1  # + the final re-evaluation
         if self._limit is not None:
             left = (self._limit - self.evaluator.n_eval) // calls_left - exact
-            max_iter = min(max_iter, left // (rounds * self._iteration_work(hessian)))
+            affordable = left // (rounds * self._iteration_work(hessian))
+            if affordable < max_iter:
+                max_iter = _coarse(affordable)
             if max_iter < 1:
                 return None
         while True:
@@ -664,6 +677,17 @@ def _deb_better(f1: float, v1: float, f2: float, v2: float) -> bool:
     if ok1 != ok2:
         return ok1
     return f1 < f2 if ok1 else v1 < v2
+
+
+ITERATION_STEP = 5
+"""A budget-capped IPOPT iteration limit is rounded down to a multiple of this (from 10 up): the
+polish builds one NLP per limit (:func:`~auvopt.planning.polish.polish` caches it), so runs
+whose work left differs a little reuse one build instead of making their own."""
+
+
+def _coarse(max_iter: int) -> int:
+    """``max_iter`` rounded down to a multiple of :data:`ITERATION_STEP` from 10 iterations up."""
+    return max_iter - max_iter % ITERATION_STEP if max_iter >= 10 else max_iter
 
 
 def _distinct(starts: np.ndarray, kinds: list) -> tuple[np.ndarray, list]:

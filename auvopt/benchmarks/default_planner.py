@@ -71,7 +71,7 @@ def format_table(result: dict) -> str:
         for r in sc["rows"]:
             lines.append(
                 f"| {name} | {r['algorithm']} | {r['feasible']}/{r['runs']} "
-                f"| {r['mean_fitness']:.4g} | {r['best_fitness']:.4g} | {r['gap_mean_pct']:+.2f}% "
+                f"| {r['mean_fitness']:.5g} | {r['best_fitness']:.5g} | {r['gap_mean_pct']:+.2f}% "
                 f"| {r['median_time_s']:.2f} |"
             )
     return "\n".join(lines)

@@ -280,7 +280,7 @@ def format_table(result: dict) -> str:
         for r in rows:
             lines.append(
                 f"| {cls} | {r['algorithm']} | {r['feasible']}/{r['runs']} | {r['rate']:.0%} "
-                f"[{r['rate_low']:.0%}, {r['rate_high']:.0%}] | {r['mean_fitness']:.4g} "
+                f"[{r['rate_low']:.0%}, {r['rate_high']:.0%}] | {r['mean_fitness']:.5g} "
                 f"| {_pct(r['mean_gap_pct'])} | {r['median_time_s']:.2f} |"
             )
     return "\n".join(lines)

@@ -121,10 +121,10 @@ def _new_sections(r: dict) -> list[str]:
             h = rows.pop("hybrid")
             peer = min(rows.values(), key=lambda row: row["mean_fitness"])
             cells.append(
-                f"{name} {h['feasible']}/{h['runs']}, {h['mean_fitness']:.4g} "
+                f"{name} {h['feasible']}/{h['runs']}, {h['mean_fitness']:.5g} "
                 f"({h['gap_mean_pct']:+.2f}%), {h['median_time_s']:.2f} s "
                 f"[best OMPL peer {peer['algorithm']} {peer['feasible']}/{peer['runs']}, "
-                f"{peer['mean_fitness']:.4g}]"
+                f"{peer['mean_fitness']:.5g}]"
             )
         lines.append(
             f"- The default planner as `auvopt plan` runs it ({d['n_evals']:,} equivalent "

@@ -74,6 +74,10 @@ EXACT_REFINE_MIN_ITER = 20
 """Exact-Hessian IPOPT iterations a round that an ``"exact"`` call of the refinement
 (``Hybrid(refine_hessians=...)``) must be able to afford; with less work left (a small budget)
 it is skipped, or made with L-BFGS when it is the refinement's first call."""
+ITERATION_STEP = 5
+"""A budget-capped IPOPT iteration limit is rounded down to a multiple of this (from 10 up): the
+polish builds one NLP per limit (:func:`~auvopt.planning.polish.polish` caches it), so runs
+whose work left differs a little reuse one build instead of making their own."""
 MIN_POLISH_ITERATIONS = 6
 """IPOPT iterations a first-pass polish call should get at least; a small budget polishes fewer
 starts (the best by exact evaluation) rather than starving all of them."""
@@ -153,11 +157,11 @@ class Hybrid(Algorithm):
     with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``
     evaluations, ``polish_budget(E) = max(ceil(polish_share * E), exact_cap)`` with
     ``exact_cap = (n_polish + route_starts + line_starts) * polish_eval_cap(FIRST_PASS_ROUNDS) +
-    polish_eval_cap(polish_rounds) + 2 routes + 1`` (``routes``: the roadmap routes, two
-    conversions each, ranked by one exact evaluation each; the roadmap's own segment checks
-    are counted too, see below), and the polish stage at most the rest: each polish
-    call (the swarm's bests, the routes, the line starts, then the refinement) gets an IPOPT
-    iteration limit that fits an equal share of the work left (:data:`ITERATION_COST` per
+    len(refine_hessians) * polish_eval_cap(polish_rounds) + 2 routes + 1`` (``routes``: the
+    roadmap routes, two conversions each, ranked by one exact evaluation each; the roadmap's
+    own segment checks are counted too, see below), and the polish stage at most the rest: each
+    polish call (the swarm's bests, the routes, the line starts, then the refinement's) gets an
+    IPOPT iteration limit that fits an equal share of the work left (:data:`ITERATION_COST` per
     iteration); a call whose work would still overrun is discarded
     (its result unused, as if the run had stopped before it) and retried with half the
     iteration limit, down to none, when the stage ends; so the run never exceeds E.  With any
@@ -287,7 +291,7 @@ class Hybrid(Algorithm):
         n_routes = 0 if self.roadmap is None else 2 * self.roadmap.routes  # two conversions
         exact = (
             n_first * polish_eval_cap(FIRST_PASS_ROUNDS)
-            + polish_eval_cap(self.polish_rounds)
+            + len(self.refine_hessians) * polish_eval_cap(self.polish_rounds)
             + n_routes
             + 1
         )
@@ -538,13 +542,13 @@ class Hybrid(Algorithm):
             V = np.array([r.report.V for r in results])
             i_best = int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))
             best = results[i_best]
-            refined = None
+            end, refined = best, False  # the chain's last result, and whether it has one
             for j, hessian in enumerate(self.refine_hessians):
-                hessian = self._refinement_hessian(hessian, first=refined is None)
+                hessian = self._refinement_hessian(hessian, first=not refined)
                 if hessian is None:
                     continue
                 r = self._budgeted_polish(
-                    (refined or best).x,
+                    end.x,
                     REFINE_TOL,
                     self.polish_rounds,
                     REFINE_MAX_ITER,
@@ -554,8 +558,8 @@ class Hybrid(Algorithm):
                 if r is None:
                     break
                 results.append(r)
-                refined = r
-            final_x, kind = (refined or best).x, origin[i_best]
+                end, refined = r, True
+            final_x, kind = end.x, origin[i_best]
         elif self._best is not None or not len(cands):  # a rescue round that polished nothing
             self.pop = self.opt = self._best[4]
             self._stage("polish", e0, t0)
@@ -679,25 +683,18 @@ def _deb_better(f1: float, v1: float, f2: float, v2: float) -> bool:
     return f1 < f2 if ok1 else v1 < v2
 
 
-ITERATION_STEP = 5
-"""A budget-capped IPOPT iteration limit is rounded down to a multiple of this (from 10 up): the
-polish builds one NLP per limit (:func:`~auvopt.planning.polish.polish` caches it), so runs
-whose work left differs a little reuse one build instead of making their own."""
-
-
 def _coarse(max_iter: int) -> int:
     """``max_iter`` rounded down to a multiple of :data:`ITERATION_STEP` from 10 iterations up."""
     return max_iter - max_iter % ITERATION_STEP if max_iter >= 10 else max_iter
 
 
 def _distinct(starts: np.ndarray, kinds: list) -> tuple[np.ndarray, list]:
-    """``starts`` without repeats (the swarm's best is often a converted route, unmoved): the
-    polish is deterministic, so a repeated start would only repeat its work."""
-    keep = [
-        i
-        for i in range(len(starts))
-        if not any(np.array_equal(starts[i], starts[j]) for j in range(i))
-    ]
+    """``starts`` without repeats, in their order (the swarm's best is often a converted route
+    it never moved): the polish is deterministic, so a repeated start would only repeat its
+    work."""
+    if len(starts) == 0:
+        return starts, kinds
+    keep = np.sort(np.unique(starts, axis=0, return_index=True)[1])
     return starts[keep], [kinds[i] for i in keep]
 
 

@@ -6,7 +6,7 @@ import pytest
 from pymoo.optimize import minimize
 
 from auvopt import AUVPathProblem, Hybrid, load_scenario
-from auvopt.algorithms.hybrid import EXACT_REFINE_MIN_ITER
+from auvopt.algorithms.hybrid import EXACT_REFINE_MIN_ITER, line_starts
 
 
 @pytest.fixture(scope="module")
@@ -40,11 +40,20 @@ def test_the_refinement_chains_lbfgs_then_the_exact_hessian(forest, run):
     assert algo.evaluator.n_eval <= 40000
 
 
-def test_no_start_is_polished_twice(run):
-    starts = run.algorithm.data["candidates"]
-    for i in range(len(starts)):
-        for j in range(i):
-            assert not np.array_equal(starts[i], starts[j])
+def test_no_start_is_polished_twice(forest):
+    # forest, seed 1: the swarm's best is one of the converted routes it started on, unmoved;
+    # of the five starts (swarm's best, two routes, two line starts) four are polished
+    res = minimize(forest, Hybrid(), ("n_evals", 40000), seed=1)
+    starts = res.algorithm.data["candidates"]
+    assert len(starts) == 4
+    assert len(res.algorithm.data["polish"]) == 4 + 2  # one first pass each, the chain's two
+
+    def count(x):
+        return sum(np.array_equal(x, s) for s in starts)
+
+    assert count(res.algorithm.data["raw_X"]) == 1
+    assert all(count(x) == 1 for x in line_starts(forest, 2))
+    assert all(count(s) == 1 for s in starts)
 
 
 def test_a_small_budget_refines_with_lbfgs_only(forest):

@@ -13,8 +13,10 @@ ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, on two
 the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), and on
 ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (one NLP solve each, IPOPT tolerance
-:data:`FIRST_PASS_TOL`) — then refines the best of these by the exact §4 evaluation (tolerance
-:data:`REFINE_TOL`, ``polish_rounds`` re-linearisations) and returns it.  The polish is
+:data:`FIRST_PASS_TOL`; a start repeated is polished once) — then refines the best of these
+by the exact §4 evaluation (tolerance :data:`REFINE_TOL`, ``polish_rounds`` re-linearisations),
+in a chain of calls each started on the one before's result: L-BFGS, then CasADi's exact Hessian
+(``refine_hessians``), and returns the end of the chain.  The polish is
 deterministic, so a run is reproducible from its seed.  While the result is infeasible and the
 budget lasts, rescue rounds plan other routes, restart the swarm and polish again (see
 :class:`Hybrid`).
@@ -68,6 +70,14 @@ scene, one round against three (with ``polish_share`` 0.75 and a two-round refin
 fitness within 0.01 % on every scene (narrow 0.07 % lower), the first pass a third as long."""
 REFINE_MAX_ITER = 50
 """IPOPT iteration limit per round of the refinement (a budget may lower it)."""
+EXACT_REFINE_MIN_ITER = 20
+"""Exact-Hessian IPOPT iterations a round that an ``"exact"`` call of the refinement
+(``Hybrid(refine_hessians=...)``) must be able to afford; with less work left (a small budget)
+it is skipped, or made with L-BFGS when it is the refinement's first call."""
+ITERATION_STEP = 5
+"""A budget-capped IPOPT iteration limit is rounded down to a multiple of this (from 10 up): the
+polish builds one NLP per limit (:func:`~auvopt.planning.polish.polish` caches it), so runs
+whose work left differs a little reuse one build instead of making their own."""
 MIN_POLISH_ITERATIONS = 6
 """IPOPT iterations a first-pass polish call should get at least; a small budget polishes fewer
 starts (the best by exact evaluation) rather than starving all of them."""
@@ -131,19 +141,27 @@ class Hybrid(Algorithm):
     route_starts
         How many of the converted routes (best first, Deb's rules) are polished (default 2).
     polish_hessian
-        IPOPT's Hessian in every polish call (:data:`~auvopt.planning.polish.HESSIANS`):
-        ``"limited-memory"`` (default; L-BFGS, no Hessian work to pay, so a budget polishes
-        every start) or ``"exact"`` (CasADi's Hessian, as before this option existed).
+        IPOPT's Hessian in every first-pass polish call
+        (:data:`~auvopt.planning.polish.HESSIANS`): ``"limited-memory"`` (default; L-BFGS, no
+        Hessian work to pay, so a budget polishes every start) or ``"exact"`` (CasADi's Hessian).
+    refine_hessians
+        IPOPT's Hessian of each call of the refinement, in turn, each call started on the
+        previous one's result (default ``("limited-memory", "exact")``).  L-BFGS stops at its
+        iteration limit short of the optimum in a forest of spheres, where the exact Hessian
+        converges in as many iterations; started on the L-BFGS result, the exact call never
+        returns a worse path (the polish keeps only an exact improvement).  An ``"exact"`` call
+        is skipped when the work left cannot buy :data:`EXACT_REFINE_MIN_ITER` exact iterations a
+        round (made with L-BFGS if it is the first).  Measured in ``docs/guide/comparisons.md``.
 
     Budget, in equivalent evaluations (exact ones plus the NLP's, :mod:`auvopt.planning.effort`):
     with an ``("n_evals", E)`` termination the global stage gets ``E - polish_budget(E)``
     evaluations, ``polish_budget(E) = max(ceil(polish_share * E), exact_cap)`` with
     ``exact_cap = (n_polish + route_starts + line_starts) * polish_eval_cap(FIRST_PASS_ROUNDS) +
-    polish_eval_cap(polish_rounds) + 2 routes + 1`` (``routes``: the roadmap routes, two
-    conversions each, ranked by one exact evaluation each; the roadmap's own segment checks
-    are counted too, see below), and the polish stage at most the rest: each polish
-    call (the swarm's bests, the routes, the line starts, then the refinement) gets an IPOPT
-    iteration limit that fits an equal share of the work left (:data:`ITERATION_COST` per
+    len(refine_hessians) * polish_eval_cap(polish_rounds) + 2 routes + 1`` (``routes``: the
+    roadmap routes, two conversions each, ranked by one exact evaluation each; the roadmap's
+    own segment checks are counted too, see below), and the polish stage at most the rest: each
+    polish call (the swarm's bests, the routes, the line starts, then the refinement's) gets an
+    IPOPT iteration limit that fits an equal share of the work left (:data:`ITERATION_COST` per
     iteration); a call whose work would still overrun is discarded
     (its result unused, as if the run had stopped before it) and retried with half the
     iteration limit, down to none, when the stage ends; so the run never exceeds E.  With any
@@ -151,7 +169,8 @@ class Hybrid(Algorithm):
     polish's work comes on top.  ``evaluator.n_eval`` counts all the work.  ``res.X``/``res.F``
     are the returned path; ``res.algorithm.data`` holds ``raw_X``, ``raw_F`` (the global
     stage's best), ``candidates`` (the starts polished),
-    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept),
+    ``polish`` (the :class:`~auvopt.planning.polish.PolishResult` of each call kept: the first
+    pass's, one per start in ``candidates``, then the refinement's),
     ``global_evals`` (the global stage's evaluations), ``ranking_evals`` (the exact evaluations
     that ranked the polish's starts), ``polish_work`` (the polish calls'
     equivalent evaluations; the final re-evaluation is one more; these are the first round's, the
@@ -189,6 +208,7 @@ class Hybrid(Algorithm):
         roadmap: RoadmapSettings | bool = True,
         route_starts: int = 2,
         polish_hessian: str = "limited-memory",
+        refine_hessians: tuple[str, ...] | list[str] = ("limited-memory", "exact"),
         **kwargs,
     ):
         check_pymoo_kwargs(type(self).__name__, kwargs)
@@ -212,6 +232,15 @@ class Hybrid(Algorithm):
             raise ValueError(
                 f"polish_hessian = {polish_hessian!r}: must be one of {', '.join(HESSIANS)}"
             )
+        if (
+            not isinstance(refine_hessians, (tuple, list))
+            or not refine_hessians
+            or any(h not in HESSIANS for h in refine_hessians)
+        ):
+            raise ValueError(
+                f"refine_hessians = {refine_hessians!r}: must be a non-empty sequence of "
+                f"{', '.join(HESSIANS)}"
+            )
         if roadmap is True:
             roadmap = RoadmapSettings()
         if roadmap is not False and not isinstance(roadmap, RoadmapSettings):
@@ -231,6 +260,7 @@ class Hybrid(Algorithm):
         self.roadmap = roadmap or None
         self.route_starts = route_starts if self.roadmap else 0
         self.polish_hessian = polish_hessian
+        self.refine_hessians = tuple(refine_hessians)
         self.routes: list[np.ndarray] = []
         self.n_max_evals = None
         self.inner = None
@@ -250,6 +280,7 @@ class Hybrid(Algorithm):
             "roadmap": None if self.roadmap is None else dataclasses.asdict(self.roadmap),
             "route_starts": self.route_starts,
             "polish_hessian": self.polish_hessian,
+            "refine_hessians": list(self.refine_hessians),
         }
 
     def polish_budget(self, n_evals: int | None = None) -> int:
@@ -260,7 +291,7 @@ class Hybrid(Algorithm):
         n_routes = 0 if self.roadmap is None else 2 * self.roadmap.routes  # two conversions
         exact = (
             n_first * polish_eval_cap(FIRST_PASS_ROUNDS)
-            + polish_eval_cap(self.polish_rounds)
+            + len(self.refine_hessians) * polish_eval_cap(self.polish_rounds)
             + n_routes
             + 1
         )
@@ -495,6 +526,7 @@ class Hybrid(Algorithm):
         pool = np.concatenate([cands, routes, spirals, lines])
         kinds = ["swarm"] * len(cands) + ["route"] * len(routes) + ["helix"] * len(spirals)
         kinds += ["line"] * len(lines)
+        pool, kinds = _distinct(pool, kinds)
         starts, kinds = self._affordable(pool, kinds)
         results, origin = [], []
         for i, x in enumerate(starts):
@@ -510,12 +542,24 @@ class Hybrid(Algorithm):
             V = np.array([r.report.V for r in results])
             i_best = int(np.argmin(deb_rank(F, np.where(V <= FEASIBILITY_TOL, 0.0, V))))
             best = results[i_best]
-            refined = self._budgeted_polish(
-                best.x, REFINE_TOL, self.polish_rounds, REFINE_MAX_ITER, 1
-            )
-            if refined is not None:
-                results.append(refined)
-            final_x, kind = (refined or best).x, origin[i_best]
+            end, refined = best, False  # the chain's last result, and whether it has one
+            for j, hessian in enumerate(self.refine_hessians):
+                hessian = self._refinement_hessian(hessian, first=not refined)
+                if hessian is None:
+                    continue
+                r = self._budgeted_polish(
+                    end.x,
+                    REFINE_TOL,
+                    self.polish_rounds,
+                    REFINE_MAX_ITER,
+                    len(self.refine_hessians) - j,
+                    hessian,
+                )
+                if r is None:
+                    break
+                results.append(r)
+                end, refined = r, True
+            final_x, kind = end.x, origin[i_best]
         elif self._best is not None or not len(cands):  # a rescue round that polished nothing
             self.pop = self.opt = self._best[4]
             self._stage("polish", e0, t0)
@@ -575,14 +619,31 @@ class Hybrid(Algorithm):
         order = np.argsort(deb_rank(F, np.where(t["feasible"], 0.0, t["V"])), kind="stable")
         return starts[order[:k]], [kinds[i] for i in order[:k]]
 
-    def _budgeted_polish(self, x, tol, rounds, max_iter, calls_left):
+    def _refinement_hessian(self, hessian: str, first: bool) -> str | None:
+        """IPOPT's Hessian for a refinement call: ``hessian``, unless it is ``"exact"`` and
+        the work left buys fewer than :data:`EXACT_REFINE_MIN_ITER` exact iterations a round (a
+        small budget): then L-BFGS for the ``first`` call of the refinement, else None (the call
+        is skipped)."""
+        if hessian != "exact" or self._limit is None:
+            return hessian
+        left = self._limit - self.evaluator.n_eval - polish_eval_cap(self.polish_rounds) - 1
+        per_round = left // (self.polish_rounds * self._iteration_work("exact"))
+        if per_round >= EXACT_REFINE_MIN_ITER:
+            return "exact"
+        return "limited-memory" if first else None
+
+    def _budgeted_polish(self, x, tol, rounds, max_iter, calls_left, hessian=None):
         """Polish ``x`` in ``rounds`` NLP solves of at most ``max_iter`` IPOPT iterations each,
-        within an equal share of the work left among ``calls_left`` calls (counted in
-        ``evaluator.n_eval``); None if it does not fit."""
+        IPOPT's Hessian ``hessian`` (default :attr:`polish_hessian`), within an equal share of
+        the work left among ``calls_left`` calls (counted in ``evaluator.n_eval``); None if it
+        does not fit."""
+        hessian = hessian or self.polish_hessian
         exact = polish_eval_cap(rounds) + 1  # + the final re-evaluation
         if self._limit is not None:
             left = (self._limit - self.evaluator.n_eval) // calls_left - exact
-            max_iter = min(max_iter, left // (rounds * self._iteration_work()))
+            affordable = left // (rounds * self._iteration_work(hessian))
+            if affordable < max_iter:
+                max_iter = _coarse(affordable)
             if max_iter < 1:
                 return None
         while True:
@@ -592,7 +653,7 @@ class Hybrid(Algorithm):
                 rounds=rounds,
                 tol=tol,
                 max_iter=int(max_iter),
-                hessian=self.polish_hessian,
+                hessian=hessian,
             )
             if self._limit is None or r.work <= left + exact - 1:
                 break
@@ -602,12 +663,12 @@ class Hybrid(Algorithm):
         self.evaluator.n_eval += r.work
         return r
 
-    def _iteration_work(self) -> int:
-        """Worst-case equivalent evaluations of one IPOPT iteration
-        (:mod:`~auvopt.planning.effort`): :data:`ITERATION_COST` points, a gradient, and a
-        Hessian unless it is approximated."""
+    def _iteration_work(self, hessian: str | None = None) -> int:
+        """Worst-case equivalent evaluations of one IPOPT iteration with ``hessian`` (default
+        :attr:`polish_hessian`; :mod:`~auvopt.planning.effort`): :data:`ITERATION_COST`
+        points, a gradient, and a Hessian unless it is approximated."""
         n_var = self.problem.n_var
-        hess = n_var * (n_var + 1) // 2 if self.polish_hessian == "exact" else 0
+        hess = n_var * (n_var + 1) // 2 if (hessian or self.polish_hessian) == "exact" else 0
         return ITERATION_COST + (n_var + 1) + hess
 
     def _set_optimum(self):
@@ -620,6 +681,21 @@ def _deb_better(f1: float, v1: float, f2: float, v2: float) -> bool:
     if ok1 != ok2:
         return ok1
     return f1 < f2 if ok1 else v1 < v2
+
+
+def _coarse(max_iter: int) -> int:
+    """``max_iter`` rounded down to a multiple of :data:`ITERATION_STEP` from 10 iterations up."""
+    return max_iter - max_iter % ITERATION_STEP if max_iter >= 10 else max_iter
+
+
+def _distinct(starts: np.ndarray, kinds: list) -> tuple[np.ndarray, list]:
+    """``starts`` without repeats, in their order (the swarm's best is often a converted route
+    it never moved): the polish is deterministic, so a repeated start would only repeat its
+    work."""
+    if len(starts) == 0:
+        return starts, kinds
+    keep = np.sort(np.unique(starts, axis=0, return_index=True)[1])
+    return starts[keep], [kinds[i] for i in keep]
 
 
 class _Done:

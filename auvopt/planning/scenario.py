@@ -19,6 +19,7 @@ import functools
 import gc
 import itertools
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -52,6 +53,21 @@ keys are checked against), and the ones left after its ``*_geo`` keys are conver
 check of :func:`_fast_obstacles`)."""
 
 
+FILE_KEY = "<file>"
+"""The key of a :class:`ScenarioError` about the file as a whole (unreadable, not TOML)."""
+
+
+def _toml_problem(text: str, exc: Exception) -> str:
+    """The parser's message with the offending line quoted where it names one."""
+    found = re.search(r"line (\d+)", str(exc))
+    lines = text.splitlines()
+    if found is None or not 1 <= int(found.group(1)) <= len(lines):
+        return f"not valid TOML ({exc})"
+    line = lines[int(found.group(1)) - 1].strip()
+    shown = line if len(line) <= 80 else line[:77] + "..."
+    return f"not valid TOML ({exc}): {shown}"
+
+
 class ScenarioError(InputError):
     """A scenario file (or a scenario built in code) is invalid.
 
@@ -60,7 +76,10 @@ class ScenarioError(InputError):
 
     def __init__(self, source: str, key: str, value: object, problem: str):
         self.source, self.key, self.value, self.problem = source, key, value, problem
-        super().__init__(f"{source}: {key} = {value!r}: {problem}")
+        if key == FILE_KEY:  # the file as a whole: no key or value to name
+            super().__init__(f"{source}: {problem}")
+        else:
+            super().__init__(f"{source}: {key} = {value!r}: {problem}")
 
 
 @dataclass(frozen=True)
@@ -212,12 +231,12 @@ class Scenario:
         ``problems/``); ``files`` (``{"seabed.file": path, ...}``) gives the file of a key
         outright, whatever name the text has (a plan's embedded copy)."""
         if not isinstance(text, str):
-            raise ScenarioError(source, "<file>", type(text).__name__, "must be TOML text")
+            raise ScenarioError(source, FILE_KEY, type(text).__name__, "must be TOML text")
         with _gc_paused(len(text) >= FAST_TOML_FROM):
             try:
                 data = _parse_toml(text)
             except ValueError as exc:  # tomllib.TOMLDecodeError, rtoml.TomlParsingError
-                raise ScenarioError(source, "<file>", "", f"not valid TOML ({exc})") from None
+                raise ScenarioError(source, FILE_KEY, "", _toml_problem(text, exc)) from None
             data, given = _resolve_data_files(data, source, folder, files or {})
             try:
                 return _from_dict(data, source, text, tuple((k, p) for k, p, _ in given))
@@ -296,11 +315,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             res.read_text(encoding="utf-8"), source=f"{text_name}.toml", folder=shipped_dir()
         )
     if not path.is_file():
-        raise ScenarioError(str(path), "<file>", str(path), "no such file")
+        raise ScenarioError(str(path), FILE_KEY, str(path), "no such file")
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(str(path), "<file>", str(path), f"cannot be read ({exc})") from None
+        raise ScenarioError(str(path), FILE_KEY, str(path), f"cannot be read ({exc})") from None
     return Scenario.from_toml(text, source=str(path), folder=path.resolve().parent)
 
 

@@ -173,6 +173,12 @@ def test_missing_file_and_unknown_name_and_bad_toml(tmp_path):
     p = write(tmp_path, "name = [", name="broken.toml")
     with pytest.raises(ScenarioError, match="broken.toml.*not valid TOML"):
         load_scenario(p)
+    # the file as a whole: no "<file> = ''" in the message; the offending line quoted
+    p = write(tmp_path, 'name = "x"\n[space]\nlower = [np.float64(0.0), 0, 0]\n', name="typo.toml")
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(p)
+    assert str(err.value).startswith(f"{p}: not valid TOML (")
+    assert str(err.value).endswith("line 3, column 10)): lower = [np.float64(0.0), 0, 0]")
 
 
 def test_start_inside_inflated_but_not_raw_obstacle_rejected(tmp_path):

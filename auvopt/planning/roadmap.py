@@ -226,7 +226,7 @@ def segment_check_evals(problem, checks: int) -> int:
     return -(-int(checks) // (problem.n_waypoints + 1))
 
 
-class _MotionCheck:
+class MotionCheck:
     """:func:`segments_free` for one segment at a time, OMPL's per-motion callback.
 
     The same exact answer with the per-call overhead cut: the segment is written into one
@@ -332,7 +332,7 @@ def _plan_once(
     space = _space(problem, settings, pitch)
     setup = og.SimpleSetup(space)
     si = setup.getSpaceInformation()
-    free = _MotionCheck(problem, extra, pitch)
+    free = MotionCheck(problem, extra, pitch)
     curved = settings.space != "realvector"
 
     def valid(s) -> bool:

@@ -36,7 +36,7 @@ from auvopt.planning.geometry import segment_angles, wrap_angle
 from auvopt.planning.scenario import Scenario, load_scenario
 from auvopt.viz.plotlyjs import plotlyjs_for
 
-__all__ = ["figure", "nearest_obstacle_points", "to_html", "waypoint_labels"]
+__all__ = ["figure", "nearest_obstacle_points", "sphere_mesh", "to_html", "waypoint_labels"]
 
 SPHERE_COLOR = "#8c8c8c"
 BOX_COLOR = "#a0703c"
@@ -76,7 +76,7 @@ called); with the hint the bundle evaluates faster ([the viewer load-time
 study](../studies/viewer_load.md))."""
 
 
-def _sphere_mesh(centers, radii, n_u=20, n_v=12):
+def sphere_mesh(centers, radii, n_u=20, n_v=12):
     """Vertices and triangles of UV spheres (``n_u`` meridians, ``n_v - 2`` rings of latitude
     and one vertex at each pole), all in one mesh, vectorised over the spheres.
 
@@ -151,7 +151,7 @@ def _obstacle_traces(sc: Scenario, margin: bool) -> list:
     traces = []
     c, r = sc.sphere_arrays(inflated=False)
     if len(r):
-        verts, tris = _sphere_mesh(c, r)
+        verts, tris = sphere_mesh(c, r)
         traces.append(_mesh(verts, tris, "spheres", SPHERE_COLOR, 1.0))
     lo, hi = sc.box_arrays(inflated=False)
     if len(lo):
@@ -161,7 +161,7 @@ def _obstacle_traces(sc: Scenario, margin: bool) -> list:
         parts = []
         c, r = sc.sphere_arrays(inflated=True)
         if len(r):
-            parts.append(_sphere_mesh(c, r))
+            parts.append(sphere_mesh(c, r))
         lo, hi = sc.box_arrays(inflated=True)
         if len(lo):
             parts.append(_box_mesh(lo, hi))

@@ -102,7 +102,7 @@ def test_the_motion_callback_answers_as_segments_free(scene, broadphase):
     """OMPL's per-motion check (one segment at a time, blocking spheres merged into the
     scene's) gives segments_free's answer on segments that cross obstacles, the seabed, the
     blockers and the space's faces."""
-    from auvopt.planning.roadmap import _MotionCheck
+    from auvopt.planning.roadmap import MotionCheck
 
     problem = AUVPathProblem(scene, broadphase=broadphase)
     rng = np.random.default_rng(3)
@@ -112,7 +112,7 @@ def test_the_motion_callback_answers_as_segments_free(scene, broadphase):
     B[:100] = A[:100] + rng.normal(0.0, 0.02 * problem.L_SE, (100, 3))  # short motions
     extra = (rng.uniform(lo, hi, (3, 3)), np.full(3, 0.1 * problem.L_SE))
     for blockers in (None, extra):
-        check = _MotionCheck(problem, blockers)
+        check = MotionCheck(problem, blockers)
         got = np.array([check(tuple(a), tuple(b)) for a, b in zip(A, B, strict=True)])
         want = segments_free(problem, A, B, blockers)
         assert np.array_equal(got, want)

@@ -18,8 +18,8 @@ from auvopt.viz.scene3d import (
     COMPILE_HINT,
     MAX_TICK_LABELS,
     N_FRAMES,
-    _sphere_mesh,
     nearest_obstacle_points,
+    sphere_mesh,
 )
 
 RUNS_JSON = os.path.join(
@@ -126,7 +126,7 @@ def test_figure_traces_depth_down_and_time_slider(space1_flight):
 def test_sphere_mesh_is_closed_outward_and_on_the_spheres():
     c = np.array([[1.0, 2.0, 3.0], [-40.0, 5.0, 60.0]])
     r = np.array([2.0, 15.0])
-    V, T = _sphere_mesh(c, r, n_u=20, n_v=12)
+    V, T = sphere_mesh(c, r, n_u=20, n_v=12)
     assert V.shape == (2 * (20 * 10 + 2), 3) and T.shape == (2 * 400, 3)
     owner = np.repeat([0, 1], 202)
     np.testing.assert_allclose(np.linalg.norm(V - c[owner], axis=1), r[owner], rtol=1e-12)

@@ -303,7 +303,21 @@ def _planned_trajectory(data: dict, path: str):
             f"{path}: trajectory.speed: expected {len(P) - 1} finite speeds > 0 (m/s), one per "
             f"interval of p; got {u.size}"
         )
-    return {"p": P, "time": T, "speed": u, "energy": E}, dep
+    out = {"p": P, "time": T, "speed": u, "energy": E, "reference": None}
+    if all(k in traj for k in ("t", "psi", "theta")):  # dense: flown in time (guidance trajectory)
+        from auvopt.planning.zermelo import water_velocity
+
+        try:
+            t = np.asarray(traj["t"], dtype=float).reshape(-1)
+            w = water_velocity(traj["psi"], traj["theta"], u)
+        except (TypeError, ValueError):
+            raise BadInputError(f"{path}: trajectory: t, psi, theta: expected numbers") from None
+        if t.shape != (len(P),) or w.shape != (len(P) - 1, 3) or not np.isfinite(w).all():
+            raise BadInputError(
+                f"{path}: trajectory: expected {len(P)} times t and {len(P) - 1} finite psi, theta"
+            )
+        out["reference"] = (t, w)
+    return out, dep
 
 
 def cmd_track(args) -> int:
@@ -317,13 +331,19 @@ def cmd_track(args) -> int:
     planned, start_time = _planned_trajectory(data, args.plan)
     if planned is not None:  # a time-/energy-optimal plan: fly its trajectory from its departure
         W = planned["p"]
-    guidance = args.guidance or ("ilos" if planned is not None else "lookahead")
+    reference = None if planned is None else planned["reference"]
+    # a trajectory with its times is flown in time; one without, along its nodes with ILOS
+    default = "lookahead" if planned is None else ("ilos" if reference is None else "trajectory")
+    guidance = args.guidance or default
+    if guidance == "trajectory" and reference is None:
+        raise BadInputError(f"{args.plan}: --guidance trajectory needs a plan with a trajectory")
     report = simulate(
         W,
         scenario,
         guidance=guidance,
         start_time=start_time,
-        speed_schedule=None if planned is None else planned["speed"],
+        speed_schedule=None if planned is None or guidance == "trajectory" else planned["speed"],
+        reference=reference if guidance == "trajectory" else None,
     )
     energy = None if planned is None else report.energy(energy_params(scenario.vehicle))
     out_dir = Path(args.out) if args.out else Path(args.plan).parent
@@ -358,8 +378,8 @@ def cmd_track(args) -> int:
             else f"{t_goal:.1f} s ({t_goal / planned['time']:.4f} x planned)"
         )
         print(
-            f"  flew the planned trajectory from its departure at {start_time:.1f} s at its "
-            f"planned speeds: planned {planned['time']:.1f} s, flown {flown}; energy planned "
+            f"  flew the planned trajectory from its departure at {start_time:.1f} s "
+            f"({guidance}): planned {planned['time']:.1f} s, flown {flown}; energy planned "
             f"{planned['energy'] / 1e3:.2f} kJ, flown {energy / 1e3:.2f} kJ "
             f"({energy / planned['energy']:.4f} x planned)"
         )
@@ -802,10 +822,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_no_figures(p)
     p.add_argument(
         "--guidance",
-        choices=("lookahead", "ilos"),
+        choices=("lookahead", "ilos", "trajectory"),
         default=None,
-        help="guidance law: the paper's lookahead (default) or integral LOS (the default for "
-        "a time/energy plan's trajectory, flown in the current it was planned for)",
+        help="guidance law: the paper's lookahead (default), integral LOS, or trajectory (the "
+        "default for a time/energy plan's trajectory: flown in time, the planned position at the "
+        "planned time, in the current it was planned for)",
     )
     _add_vehicle(p)
     p.set_defaults(func=cmd_track)

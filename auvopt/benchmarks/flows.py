@@ -80,10 +80,7 @@ def trajectory_truth(traj, velocity, goal) -> dict:
     from scipy.integrate import solve_ivp
 
     T, ok, _ = polyline_time(traj.p, velocity, VEHICLE_SPEED, t0=traj.departure)
-    c = np.cos(traj.theta)
-    W = traj.speed[:, None] * np.column_stack(
-        (c * np.cos(traj.psi), c * np.sin(traj.psi), -np.sin(traj.theta))
-    )
+    W = traj.water_velocity
     p = np.asarray(traj.p[0], dtype=float)
     for k, w in enumerate(W):
         sol = solve_ivp(
@@ -99,9 +96,9 @@ def trajectory_truth(traj, velocity, goal) -> dict:
 
 
 def track_plan(r, scenario):
-    """Fly a plan as ``auvopt track`` does: a plan with a trajectory along its nodes from its
-    departure, ILOS, at its planned speeds; else its waypoints with the lookahead law.
-    ``(report, planned time)``."""
+    """Fly a plan as ``auvopt track`` does: a plan with a trajectory in time from its departure
+    (``guidance="trajectory"``, :mod:`auvopt.guidance.trajectory`); else its waypoints with the
+    lookahead law.  ``(report, planned time)``."""
     from auvopt.sim import simulate
 
     if r.flow is not None:
@@ -109,9 +106,9 @@ def track_plan(r, scenario):
         rep = simulate(
             traj.p,
             scenario,
-            guidance="ilos",
+            guidance="trajectory",
             start_time=traj.departure,
-            speed_schedule=traj.speed,
+            reference=(traj.t, traj.water_velocity),
         )
         return rep, traj.duration
     return simulate(r.waypoints, scenario), r.report.time

@@ -25,15 +25,18 @@ from auvopt.guidance.lookahead import (
     path_frame_errors,
     segment_angles,
 )
+from auvopt.guidance.trajectory import trajectory_setpoints
 from auvopt.vehicle.model import N_CONTROLS, N_STATES, auv_xdot
 from auvopt.vehicle.params import AUVParams
 
 __all__ = [
     "CONTROLLER_PARAMETERS",
+    "TRAJECTORY_INPUTS",
     "controller_function",
     "lyapunov_function",
     "lyapunov_tau",
     "saturate",
+    "trajectory_controller_function",
 ]
 
 CONTROLLER_PARAMETERS = (
@@ -50,6 +53,20 @@ CONTROLLER_PARAMETERS = (
     "tau_r_max",
 )
 """Order of the controller parameter vector ``c`` of :func:`controller_function`."""
+
+TRAJECTORY_INPUTS = (
+    *(f"p_ref_{a}" for a in "NED"),
+    *(f"v_ref_{a}" for a in "NED"),
+    *(f"w_ff_{a}" for a in "NED"),
+    *(f"vc_ref_{a}" for a in "NED"),
+    *(f"vc_here_{a}" for a in "NED"),
+    "gain",
+    "feedback_max",
+    "u_max",
+    "theta_max",
+)
+"""Order of the ``ref`` input of :func:`trajectory_controller_function` (the arguments of
+:func:`~auvopt.guidance.trajectory.trajectory_setpoints`, and the reference's velocity)."""
 
 
 def lyapunov_tau(x, u_d, q_d, r_d, q_d_dot, r_d_dot, k_u, k_q, k_r, params: AUVParams):
@@ -145,4 +162,49 @@ def controller_function(
         [tau, tau_raw, ca.vertcat(psi_d, theta_d, q_d, r_d), errors, ca.vertcat(x_e, y_e, z_e)],
         ["x", "P0", "P1", "c"],
         ["tau", "tau_raw", "guide", "err", "path_err"],
+    )
+
+
+def trajectory_controller_function(params: AUVParams | None = None) -> ca.Function:
+    """The trajectory-tracking guidance (:mod:`auvopt.guidance.trajectory`) + the controller of
+    §8 as a CasADi SX Function named ``"kappa_trajectory"``.
+
+    Inputs: ``x`` (10), ``c`` (:data:`CONTROLLER_PARAMETERS`; its ``u_d`` is not used: the
+    guidance sets the speed) and ``ref`` (:data:`TRAJECTORY_INPUTS`).  Outputs as
+    :func:`controller_function`'s (``path_err`` = the position error ``p* − p``, NED, m) and
+    ``u_d`` (m/s).  ``q̇_d``, ``ṙ_d`` are the derivatives of the guidance along the model *in
+    the forecast current* ``vc_here`` (the position moves at ``R ν + v_c``; in a current several
+    times the vehicle's speed the still-water rate would be far off) and along the reference's
+    motion ``v_ref``; the currents and the feed-forward are held fixed over the derivative.
+    """
+    if params is None:
+        params = AUVParams()
+    x = ca.SX.sym("x", N_STATES)
+    c = ca.SX.sym("c", len(CONTROLLER_PARAMETERS))
+    ref = ca.SX.sym("ref", len(TRAJECTORY_INPUTS))
+    k = dict(zip(CONTROLLER_PARAMETERS, (c[i] for i in range(c.numel())), strict=True))
+    tau_sym = ca.SX.sym("tau", N_CONTROLS)
+    p_ref, v_ref, w_ff, vc_ref, vc_here = (ref[3 * i : 3 * i + 3] for i in range(5))
+    gain, fb_max, u_max, theta_max = (ref[15 + i] for i in range(4))
+    psi_d, theta_d, u_d = trajectory_setpoints(
+        x[0:3], p_ref, w_ff, vc_ref, vc_here, gain, fb_max, u_max, theta_max
+    )
+    q_d, r_d = desired_rates(x[4], x[3], psi_d, theta_d, k["k_psi"], k["k_theta"])
+    xdot = auv_xdot(x, tau_sym, params, vc_here)
+    rates = ca.vertcat(q_d, r_d)
+    rates_dot = ca.jtimes(rates, x, xdot) + ca.jtimes(rates, p_ref, v_ref)
+    if ca.depends_on(rates_dot, tau_sym):
+        raise RuntimeError("desired-rate derivatives depend on tau: algebraic loop")
+    tau_raw = lyapunov_tau(
+        x, u_d, q_d, r_d, rates_dot[0], rates_dot[1], k["k_u"], k["k_q"], k["k_r"], params
+    )
+    tau_max = ca.vertcat(k["tau_u_max"], k["tau_q_max"], k["tau_r_max"])
+    tau = saturate(tau_raw, tau_max)
+    errors = ca.vertcat(x[5] - u_d, x[8] - q_d, x[9] - r_d)
+    return ca.Function(
+        "kappa_trajectory",
+        [x, c, ref],
+        [tau, tau_raw, ca.vertcat(psi_d, theta_d, q_d, r_d), errors, p_ref - x[0:3], u_d],
+        ["x", "c", "ref"],
+        ["tau", "tau_raw", "guide", "err", "path_err", "u_d"],
     )

@@ -55,7 +55,7 @@ from auvopt.guidance.lookahead import ops_for
 
 __all__ = ["GUIDANCE_LAWS", "ilos_angles", "ilos_integral_rates", "lookahead_offset"]
 
-GUIDANCE_LAWS = ("lookahead", "ilos")
+GUIDANCE_LAWS = ("lookahead", "ilos", "trajectory")
 """Guidance laws of :class:`auvopt.sim.TrackingSettings` ``guidance``."""
 
 

@@ -62,6 +62,7 @@ __all__ = [
     "ZermeloSettings",
     "current_interpolant",
     "resample",
+    "water_velocity",
     "zermelo_polish",
 ]
 
@@ -120,6 +121,14 @@ class ZermeloSettings:
                 raise ValueError(f"ZermeloSettings.{name} = {v!r}: must be a number >= 0")
 
 
+def water_velocity(psi, theta, speed) -> np.ndarray:
+    """The water velocity ``w = u (cos ψ cos θ, sin ψ cos θ, −sin θ)`` (m/s, NED) per interval,
+    ``(n, 3)``, of headings ``psi``, pitches ``theta`` (rad), speeds ``speed`` (m/s), ``(n,)``."""
+    psi, theta, speed = (np.asarray(a, dtype=float).reshape(-1) for a in (psi, theta, speed))
+    c = np.cos(theta)
+    return speed[:, None] * np.column_stack((c * np.cos(psi), c * np.sin(psi), -np.sin(theta)))
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """A dense trajectory: node times ``t`` ``(n+1,)`` (s since the mission's start), positions
@@ -142,6 +151,11 @@ class Trajectory:
     @property
     def departure(self) -> float:
         return float(self.t[0])
+
+    @property
+    def water_velocity(self) -> np.ndarray:
+        """The controls as water velocities (m/s, NED), ``(n, 3)`` (:func:`water_velocity`)."""
+        return water_velocity(self.psi, self.theta, self.speed)
 
     @property
     def duration(self) -> float:

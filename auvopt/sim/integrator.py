@@ -37,8 +37,13 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from auvopt.control.lyapunov import CONTROLLER_PARAMETERS, controller_function
+from auvopt.control.lyapunov import (
+    CONTROLLER_PARAMETERS,
+    controller_function,
+    trajectory_controller_function,
+)
 from auvopt.guidance.lookahead import path_frame_errors, should_switch
+from auvopt.guidance.trajectory import reference_point
 from auvopt.vehicle.current import current_function
 from auvopt.vehicle.model import N_STATES, auv_xdot
 from auvopt.vehicle.params import AUVParams
@@ -130,13 +135,21 @@ class ClosedLoop:
         return HorizonRunner(self.horizon, p, self.chunk, self.sensor_noise)
 
     def parameter_vector(
-        self, settings, waypoints: np.ndarray, current_offset=(0.0, 0.0, 0.0), plant=None
+        self,
+        settings,
+        waypoints: np.ndarray,
+        current_offset=(0.0, 0.0, 0.0),
+        plant=None,
+        reference=None,
     ) -> np.ndarray:
         """The run-time parameter vector ``p`` for a path ``waypoints`` ``(N, 3)``.
 
         ``current_offset``: a uniform current ``[u_N, u_E, u_D]`` (m/s) added to the field;
         ``plant``: the simulated vehicle's :class:`AUVParams` when built with
-        ``runtime_plant=True`` (default: ``settings.vehicle``).
+        ``runtime_plant=True`` (default: ``settings.vehicle``); ``reference``: with
+        ``guidance="trajectory"``, ``(t, w)`` the planned time of every waypoint ``(N,)`` (s since
+        the mission's start) and the planned water velocity of every interval ``(N − 1, 3)``
+        (m/s, NED).
         """
         W = np.asarray(waypoints, dtype=float)
         n = W.shape[0]
@@ -149,9 +162,32 @@ class ClosedLoop:
         if self.runtime_plant:
             plant = settings.vehicle if plant is None else plant
             extra += [getattr(plant, name) for name in PLANT_PARAMETERS]
-        return np.concatenate(
-            [settings.controller_vector(), extra, padded.T.reshape(-1, order="F")]
-        )
+        blocks = [settings.controller_vector(), extra, padded.T.reshape(-1, order="F")]
+        if self.guidance == "trajectory":
+            if reference is None:
+                raise ValueError("guidance 'trajectory' needs the reference (times, velocities)")
+            t_ref, w_ref = reference
+            t_ref = np.asarray(t_ref, dtype=float)
+            w_ref = np.asarray(w_ref, dtype=float)
+            if t_ref.shape != (n,) or w_ref.shape != (n - 1, 3):
+                raise ValueError(
+                    f"reference: {t_ref.shape} times and {w_ref.shape} water velocities for {n} "
+                    "waypoints; need one time per waypoint and one velocity per interval"
+                )
+            # past the last node: the times go on (a second per slot), the last velocity is held
+            times = np.r_[t_ref, t_ref[-1] + np.arange(1, self.capacity - n + 1)]
+            w_pad = np.vstack([w_ref, np.repeat(w_ref[-1:], self.capacity - n + 1, axis=0)])
+            blocks += [
+                times,
+                w_pad.T.reshape(-1, order="F"),
+                [
+                    settings.trajectory_gain,
+                    settings.trajectory_feedback_max,
+                    settings.trajectory_speed_factor * float(np.linalg.norm(w_ref, axis=1).max()),
+                    float(np.radians(settings.trajectory_pitch_max)),
+                ],
+            ]
+        return np.concatenate(blocks)
 
 
 class HorizonRunner:
@@ -207,11 +243,16 @@ def _build_symbolic(
 ):
     n_c = len(CONTROLLER_PARAMETERS)
     ilos = guidance == "ilos"
-    kappa = controller_function(params, guidance)
+    timed = guidance == "trajectory"
+    if timed:
+        kappa = trajectory_controller_function(params)
+    else:
+        kappa = controller_function(params, guidance)
     vc_fun = current_function(current)
     n_plant = N_PLANT if runtime_plant else 0
     z = ca.SX.sym("z", N_Z)
-    p = ca.SX.sym("p", n_c + _N_EXTRA + n_plant + 3 * capacity)
+    n_path = n_c + _N_EXTRA + n_plant + 3 * capacity
+    p = ca.SX.sym("p", n_path + (4 * capacity + 4 if timed else 0))
     c = p[:n_c]
     dt, R_acc, n_seg = p[n_c], p[n_c + 1], p[n_c + 2]
     sig = p[n_c + 3 : n_c + 5]
@@ -221,7 +262,11 @@ def _build_symbolic(
         plant = SimpleNamespace(**{n: pv[i] for i, n in enumerate(PLANT_PARAMETERS)})
     else:
         plant = params
-    W = ca.reshape(p[n_c + _N_EXTRA + n_plant :], 3, capacity)
+    W = ca.reshape(p[n_c + _N_EXTRA + n_plant : n_path], 3, capacity)
+    if timed:  # the reference's node times, water velocities and gains (parameter_vector)
+        Tn = ca.reshape(p[n_path : n_path + capacity], 1, capacity)
+        Wff = ca.reshape(p[n_path + capacity : n_path + 4 * capacity], 3, capacity)
+        gains = p[n_path + 4 * capacity : n_path + 4 * capacity + 4]
     x, k, done, t, gi = z[:N_STATES], z[N_STATES], z[N_STATES + 1], z[_T], z[_I : _I + 2]
     # sensor noise (auvopt.sim.noise): guidance, switching and controller see x + n
     noise = ca.SX.sym("noise", N_STATES) if sensor_noise else None
@@ -229,10 +274,10 @@ def _build_symbolic(
     def measured(xs):
         return xs if noise is None else xs + noise
 
-    def point(j):
-        acc = ca.SX.zeros(3)
+    def point(j, M=W):
+        acc = ca.SX.zeros(M.size1())
         for i in range(capacity):
-            acc = acc + ca.if_else(j == i, W[:, i], ca.SX.zeros(3))
+            acc = acc + ca.if_else(j == i, M[:, i], ca.SX.zeros(M.size1()))
         return acc
 
     P0, P1 = point(k), point(k + 1)
@@ -242,19 +287,33 @@ def _build_symbolic(
     dist_next = ca.norm_2(xm[0:3] - P1)
     is_last = k >= n_seg - 1
     switch = should_switch(x_e, seg_len, dist_next, R_acc, is_last)
+    if timed:  # the interval is the one the clock is in; the goal test on the true position
+        switch = ca.if_else(is_last, ca.norm_2(x[0:3] - P1) <= R_acc, t >= point(k + 1, Tn))
     advance = ca.logic_and(switch, ca.logic_not(is_last))
     k_new = ca.if_else(advance, k + 1, k)
     # the goal is reached when the vehicle is (its true position, not the navigation estimate
     # that switches segments); without sensor noise the two are the same test
-    arrived = ca.norm_2(x[0:3] - P1) <= R_acc if sensor_noise else switch
+    arrived = ca.norm_2(x[0:3] - P1) <= R_acc if sensor_noise or timed else switch
     done_new = ca.logic_or(done, ca.logic_and(arrived, is_last))
     P0n = ca.if_else(advance, P1, P0)
     P1n = ca.if_else(advance, point(k + 2), P1)
 
-    def closed(xs, ts, A, B, sense=measured):
-        """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B; the
-        controller sees ``sense(x)``."""
+    def reference(xs, ts, j):
+        """The ``ref`` input of the trajectory controller at time ``ts`` on interval ``j``; the
+        forecast current is the loop's own (the ocean the plan was made for)."""
+        p_ref, v_ref = reference_point(ts, point(j, Tn), point(j + 1, Tn), point(j), point(j + 1))
+        vc_ref = vc_fun(p_ref, ts) + dvc
+        vc_here = vc_fun(xs[0:3], ts) + dvc
+        return ca.vertcat(p_ref, v_ref, point(j, Wff), vc_ref, vc_here, gains)
+
+    def closed(xs, ts, A, B, sense=measured, j=k_new):
+        """Closed-loop rate of ``[x, (y_int, z_int)]`` at time ``ts`` on the segment A -> B
+        (with ``guidance="trajectory"``, on the reference's interval ``j``); the controller sees
+        ``sense(x)``."""
         v_c = vc_fun(xs[0:3], ts) + dvc
+        if timed:
+            tau = kappa(sense(xs[:N_STATES]), c, reference(sense(xs), ts, j))[0]
+            return auv_xdot(xs, tau, plant, v_c)
         if ilos:
             out = kappa(sense(xs[:N_STATES]), A, B, c, ca.vertcat(xs[N_STATES:], sig))
             return ca.vertcat(auv_xdot(xs[:N_STATES], out[0], plant, v_c), out[5])
@@ -272,6 +331,9 @@ def _build_symbolic(
         bound = ca.vertcat(c[i_h] / sig[0], c[i_v] / sig[1])
         g_next = ca.if_else(done_new, gi, ca.fmin(ca.fmax(s_rk4[N_STATES:], -bound), bound))
         kout = kappa(xm, P0n, P1n, c, ca.vertcat(gi, sig))
+    elif timed:
+        g_next = gi
+        kout = kappa(xm, c, reference(xm, t, k_new))
     else:
         g_next = gi
         kout = kappa(xm, P0n, P1n, c)
@@ -285,7 +347,7 @@ def _build_symbolic(
     xs = ca.SX.sym("x", N_STATES + (2 if ilos else 0))
     ks = ca.SX.sym("k")
     ts = ca.SX.sym("t")
-    xdot = closed(xs, ts, point(ks), point(ks + 1), sense=lambda v: v)  # noiseless reference
+    xdot = closed(xs, ts, point(ks), point(ks + 1), sense=lambda v: v, j=ks)  # noiseless
     rhs_t = ca.Function("auv_rhs_t", [xs, ks, p, ts], [xdot], ["x", "k", "p", "t"], ["xdot"])
     rhs = ca.Function(
         "auv_rhs", [xs, ks, p], [ca.substitute(xdot, ts, 0.0)], ["x", "k", "p"], ["xdot"]

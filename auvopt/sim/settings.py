@@ -23,8 +23,19 @@ class SettingsError(InputError):
     """Invalid tracking settings or override keyword (the message names the field and value)."""
 
 
-_POSITIVE = (*CONTROLLER_PARAMETERS, "R_acc", "dt", "t_max_factor", "ilos_sigma_h", "ilos_sigma_v")
-"""The fields that must be finite and > 0: every controller parameter and three more."""
+_POSITIVE = (
+    *CONTROLLER_PARAMETERS,
+    "R_acc",
+    "dt",
+    "t_max_factor",
+    "ilos_sigma_h",
+    "ilos_sigma_v",
+    "trajectory_gain",
+    "trajectory_feedback_max",
+    "trajectory_speed_factor",
+    "trajectory_pitch_max",
+)
+"""The fields that must be finite and > 0: every controller parameter and the gains."""
 
 
 @dataclass(frozen=True)
@@ -78,12 +89,26 @@ class TrackingSettings:
     5 m margins of the shipped scenes; a flight that eats more is not the flight that was planned.
     0 restores §9's rule (touching nothing is enough)."""
     guidance: str = "lookahead"
-    """Guidance law: ``"lookahead"`` (§7, the paper's) or ``"ilos"`` (integral LOS,
-    :mod:`auvopt.guidance.ilos`)."""
+    """Guidance law: ``"lookahead"`` (§7, the paper's), ``"ilos"`` (integral LOS,
+    :mod:`auvopt.guidance.ilos`) or ``"trajectory"`` (a planned trajectory flown in time,
+    :mod:`auvopt.guidance.trajectory`; :func:`auvopt.simulate` then needs its ``reference``)."""
     ilos_sigma_h: float = 1.0
     """ILOS horizontal integral gain σ_h (m/s), used with ``guidance="ilos"``."""
     ilos_sigma_v: float = 1.0
     """ILOS vertical integral gain σ_v (m/s), used with ``guidance="ilos"``."""
+    trajectory_gain: float = 0.2
+    """Position gain ``K`` (1/s) of ``guidance="trajectory"`` (:mod:`auvopt.guidance.trajectory`):
+    the rate at which an error from the planned position at the planned time decays; a fifth
+    of the heading gain ``k_ψ`` (the loop that realises the water velocity's direction must be
+    faster than the one that asks for it)."""
+    trajectory_feedback_max: float = 0.5
+    """Bound ``w_fb`` (m/s) on the feedback's water velocity (``guidance="trajectory"``): a third
+    of the cruise speed, so the feed-forward keeps most of the say."""
+    trajectory_speed_factor: float = 1.2
+    """With ``guidance="trajectory"`` the speed set point is capped at this multiple of the
+    plan's fastest speed through the water (a vehicle that has fallen behind may catch up)."""
+    trajectory_pitch_max: float = 30.0
+    """Pitch set point bound (deg) of ``guidance="trajectory"``."""
 
     def __post_init__(self):
         for name in _POSITIVE:

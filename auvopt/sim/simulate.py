@@ -168,6 +168,7 @@ def simulate(
     noise_seed=0,
     start_time=0.0,
     speed_schedule=None,
+    reference=None,
     **overrides,
 ) -> TrackingReport:
     """Fly the planned polyline in closed loop and report whether it is verified (§9).
@@ -205,6 +206,13 @@ def simulate(
         trajectory's speed through the water per interval), replacing ``settings.u_d``: the
         loop runs in pieces of :data:`SCHEDULE_STEPS` steps and each piece flies the set point
         of the segment the guidance is on.  ``t_max`` is taken at the slowest set point.
+    reference : (array_like (N,), array_like (N - 1, 3)), optional
+        With ``guidance="trajectory"`` (:mod:`auvopt.guidance.trajectory`; required there):
+        the planned time of every waypoint (s since the mission's start, increasing, the first
+        ``start_time``) and the planned water velocity of every interval (m/s, NED): the
+        waypoints are then a trajectory's nodes, flown in time at the speeds the law sets
+        (``speed_schedule`` is not used).  ``t_max`` is at least ``t_max_factor`` times the
+        planned duration.
     **overrides
         Fields of :class:`TrackingSettings` to replace (an unknown name raises
         :class:`~auvopt.sim.settings.SettingsError`).
@@ -228,6 +236,12 @@ def simulate(
             u_d=float(schedule[0]), chunk=min(settings.chunk, SCHEDULE_STEPS)
         )
 
+    timed = settings.guidance == "trajectory"
+    if timed:
+        reference = _check_reference(reference, W, start_time)
+        schedule = None
+    elif reference is not None:
+        raise WaypointsError("reference: only with guidance='trajectory'")
     field = resolve_current(current, scenario)
     built, offset = split_current(field)
     noise = check_noise(sensor_noise)
@@ -242,10 +256,12 @@ def simulate(
         runtime_plant=plant is not None,
         sensor_noise=noise is not None,
     )
-    p = loop.parameter_vector(settings, W, current_offset=offset, plant=plant)
+    p = loop.parameter_vector(settings, W, current_offset=offset, plant=plant, reference=reference)
     length = float(np.linalg.norm(np.diff(W, axis=0), axis=1).sum())
     u_slow = settings.u_d if schedule is None else float(schedule.min())
     t_max = settings.t_max_factor * length / u_slow
+    if timed:
+        t_max = max(t_max, settings.t_max_factor * float(reference[0][-1] - start_time))
     n_max = math.ceil(t_max / settings.dt - 1e-9)
     reach = 10.0 * length + 1000.0
 
@@ -253,6 +269,9 @@ def simulate(
         raise WaypointsError(f"start_time = {start_time!r}: must be a finite number (s)")
     z = np.zeros(N_Z)
     z[:N_STATES] = initial_state(W) if x0 is None else _check_x0(x0)
+    if timed and x0 is None:  # pointing along the planned water velocity, not the first chord
+        w0 = reference[1][0]
+        z[3], z[4] = math.atan2(-w0[2], math.hypot(w0[0], w0[1])), math.atan2(w0[1], w0[0])
     z[N_STATES + 2] = float(start_time)  # the loop's clock: the current's time
     Zs, Os = [z[:, None]], []
     n_done = 0
@@ -313,6 +332,33 @@ def _check_schedule(speed_schedule, W) -> np.ndarray | None:
             "speed > 0 (m/s) per segment"
         )
     return u
+
+
+def _check_reference(reference, W, start_time):
+    """``(t (N,), w (N - 1, 3))`` of ``simulate``'s ``reference``, checked against ``W``."""
+    if reference is None:
+        raise WaypointsError(
+            "guidance='trajectory' needs reference=(times, water velocities) of the trajectory"
+        )
+    try:
+        t, w = reference
+        t = np.asarray(t, dtype=float).reshape(-1)
+        w = np.asarray(w, dtype=float)
+    except (TypeError, ValueError):
+        raise WaypointsError("reference: expected (times, water velocities) of numbers") from None
+    n = W.shape[0]
+    if t.shape != (n,) or w.shape != (n - 1, 3):
+        raise WaypointsError(
+            f"reference: {t.size} times and {w.shape} water velocities for {n} waypoints (after "
+            "merging duplicates); need one time per waypoint and one [N, E, D] per interval"
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(w)) and np.all(np.diff(t) > 0)):
+        raise WaypointsError("reference: times must increase and every value be finite")
+    if not np.all(np.linalg.norm(w, axis=1) > 0):
+        raise WaypointsError("reference: every interval's water velocity must be non-zero")
+    if abs(t[0] - float(start_time)) > 1e-6 * max(1.0, abs(t[0])):
+        raise WaypointsError(f"reference: first time {t[0]:g} s is not start_time {start_time:g} s")
+    return t, w
 
 
 def check_noise(sensor_noise) -> SensorNoise | None:

@@ -223,11 +223,13 @@ def plan(
     ``AUVPathProblem(objective="time")``) or ``"energy"``; ``on_generation(new_evals)`` is
     called after every generation (progress bars).
 
-    For ``"time"`` and ``"energy"`` the swarm's best path and the flow lattice's route seed the
-    Zermelo polish (:func:`~auvopt.planning.flow_plan.flow_plan`; ``energy`` an
+    For ``"time"`` and ``"energy"`` the flow lattice's route and the straight line seed the
+    Zermelo polish first (:func:`~auvopt.planning.flow_plan.flow_plan`; ``energy`` an
     :class:`~auvopt.vehicle.energy.EnergyParams`, default the scenario's vehicle's; ``depart``
-    (s) the departure time, or ``depart_window = (T0, T1)`` to choose it); its verified trajectory,
-    resampled into the waypoints, is the plan when those waypoints pass §4's geometric checks.
+    (s) the departure time, or ``depart_window = (T0, T1)`` to choose it); its verified
+    trajectory, resampled into the waypoints, is the plan when those waypoints pass §4's
+    geometric checks, and the swarm does not run (the history is that one path, at no
+    evaluations).  Otherwise the swarm runs on the budget and its best path is polished too.
     """
     if objective not in ("length", "time", "energy"):
         raise ValueError(f"objective = {objective!r}: unknown (known: length, time, energy)")
@@ -265,14 +267,21 @@ def plan(
     hazards.warm_up()
     history = _History(on_generation)
     t0 = history.t0 = time.perf_counter()
-    term = budget.pymoo_termination()
-    res = minimize(problem, algo, term, seed=seed, callback=history, verbose=False)
-    elapsed = time.perf_counter() - t0
-    X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
-    x = X[int(np.argmin(problem.fitness(X)))]
-    flow = None
-    if objective in ("time", "energy"):
-        x, flow = _flow_stage(problem, x, objective, energy, t_dep, depart_window)
+    first = flow = None
+    if objective in ("time", "energy"):  # the flow stage first: the swarm only where it fails
+        first = _flow_plan(problem, None, objective, energy, t_dep, depart_window)
+    if first is not None and _waypoints_pass(problem, first.waypoints):
+        x, flow, stages = problem.encode(first.waypoints), first, None
+        elapsed = time.perf_counter() - t0
+        history.best, history.evals, history.times = [problem.fitness(x[None])[0]], [0], [elapsed]
+    else:
+        term = budget.pymoo_termination()
+        res = minimize(problem, algo, term, seed=seed, callback=history, verbose=False)
+        X = np.atleast_2d(res.pop.get("X") if res.X is None else res.X)
+        x = X[int(np.argmin(problem.fitness(X)))]
+        stages = _stages(res.algorithm)
+        if first is not None:
+            x, flow = _flow_stage(problem, x, objective, energy, t_dep, depart_window, first)
         elapsed = time.perf_counter() - t0
     rep = problem.report(x)
     return PlanResult(
@@ -296,35 +305,60 @@ def plan(
         history_time_s=np.array(history.times),
         objective=objective,
         flow=flow,
-        stages=_stages(res.algorithm),
+        stages=stages,
     )
 
 
-def _flow_stage(problem, x, objective, energy, depart, depart_window):
-    """The flow stage after the swarm: ``(x, FlowPlan or None)`` (see :func:`plan`).
-
-    The verified trajectory is kept when it beats the swarm's path (time: its travel time, or
-    the swarm's path is infeasible; energy: always).  Its resampled waypoints replace the
-    swarm's when they pass §4's geometric checks; with few waypoints around an obstacle the
-    chords of a smooth trajectory may cut the margin, and the swarm's waypoints stay (the
-    trajectory is then the plan that ``auvopt track`` flies)."""
-    fp = flow_plan(
+def _flow_plan(problem, seeds, objective, energy, depart, depart_window, own_seeds=True):
+    return flow_plan(
         problem,
-        {"global": problem.decode(x)},
+        seeds,
         objective=objective,
         speed=problem.speed,
         energy=energy,
         depart=depart,
         depart_window=depart_window,
+        own_seeds=own_seeds,
     )
+
+
+def _waypoints_pass(problem, W) -> bool:
+    """A verified trajectory's waypoints ``W`` pass §4's geometric checks (the current aside:
+    a leg the vehicle drifts along is feasible)."""
+    geometric = AUVPathProblem(problem.scenario, n_waypoints=problem.n_waypoints)
+    return bool(geometric.report(geometric.encode(np.asarray(W))).feasible)
+
+
+def _flow_stage(problem, x, objective, energy, depart, depart_window, first):
+    """The flow stage after the swarm: ``(x, FlowPlan or None)`` (see :func:`plan`).
+
+    ``first``: the flow plan from the lattice's route and the straight line, made before the
+    swarm ran (its trajectory is unverified, or its waypoints fail §4's geometric checks); the
+    swarm's best path is polished too and the better verified trajectory kept.  It is the plan
+    when it beats the swarm's path (time: its travel time, or the swarm's path is infeasible;
+    energy: always).  Its resampled waypoints replace the swarm's when they pass §4's geometric
+    checks; with few waypoints around an obstacle the chords of a smooth trajectory may cut the
+    margin, and the swarm's waypoints stay (the trajectory is then the plan that ``auvopt
+    track`` flies)."""
+    fp = _flow_plan(
+        problem, {"global": problem.decode(x)}, objective, energy, depart, depart_window, False
+    )
+
+    def key(f):
+        tr = f.trajectory
+        return (not f.feasible, tr.energy if objective == "energy" else tr.duration)
+
+    if key(first) <= key(fp):
+        fp = dataclasses.replace(first, candidates={**first.candidates, **fp.candidates})
+    else:
+        fp = dataclasses.replace(fp, candidates={**first.candidates, **fp.candidates})
     if not fp.feasible:
         return x, None
     rep = problem.report(x)
     if objective == "time" and rep.feasible and rep.time <= fp.trajectory.duration:
         return x, None
     xf = problem.encode(fp.waypoints)
-    geometric = AUVPathProblem(problem.scenario, n_waypoints=problem.n_waypoints)
-    if not geometric.report(geometric.encode(problem.decode(xf))).feasible:
+    if not _waypoints_pass(problem, problem.decode(xf)):
         return x, dataclasses.replace(fp, waypoints=problem.decode(x), resampled=False)
     return xf, fp
 

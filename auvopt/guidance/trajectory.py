@@ -22,7 +22,10 @@ set points of the velocity controller (§8) are the speed and direction of ``w_d
 (``θ_d`` clipped to ``±θ_max``, ``θ > 0`` nose up: a climb).  The interval is chosen by time
 (:func:`reference_point`), not by a switching rule: the reference moves on whether the vehicle
 keeps up or not.  After the last node the reference rests at the goal with the last
-interval's feed-forward.
+interval's feed-forward.  The flight arrives (:mod:`auvopt.sim.integrator`) at the plan's
+arrival time or later, once the vehicle is within ``R_acc`` of the goal: a vehicle on time
+arrives when the plan does, and the flown time over the planned one measures how late it is
+(path-following guidance stops ``R_acc`` before the goal instead).
 
 Pure functions of explicit arguments; numpy or CasADi alike (as :mod:`auvopt.guidance.lookahead`).
 """

@@ -116,6 +116,7 @@ def flow_plan(
     lattice: LatticeSettings | None = None,
     settings: ZermeloSettings | None = None,
     arrival_tol: float | None = None,
+    own_seeds: bool = True,
 ) -> FlowPlan:
     """The best verified trajectory from the lattice's route and ``seeds`` (module docstring).
 
@@ -126,6 +127,8 @@ def flow_plan(
     ``depart`` (s) the departure, or ``depart_window = (t_lo, t_hi)`` (s) to choose it;
     ``arrival_tol`` (m; default ``1e-3`` of the start-goal distance, at least 0.01 m: the
     NLP's B-spline current differs from the multi-linear field between grid nodes).
+    ``own_seeds=False``: only ``seeds`` are polished (no lattice route, no straight line: a
+    caller that has polished those already).
     """
     if depart_window is not None:
         lo, hi = (float(v) for v in depart_window)
@@ -138,10 +141,17 @@ def flow_plan(
         speed = problem.speed
     if arrival_tol is None:
         arrival_tol = max(1e-3 * problem.L_SE, 0.01)
-    route = lattice_path(problem, speed=speed, departures=departures, settings=lattice)
-    all_seeds = {"lattice": route.waypoints} if math.isfinite(route.time) else {}
-    all_seeds.update(seeds or {})
-    all_seeds.setdefault("straight", np.array([problem.scenario.start, problem.scenario.goal]))
+    if own_seeds:
+        route = lattice_path(problem, speed=speed, departures=departures, settings=lattice)
+        all_seeds = {"lattice": route.waypoints} if math.isfinite(route.time) else {}
+        all_seeds.update(seeds or {})
+        all_seeds.setdefault("straight", np.array([problem.scenario.start, problem.scenario.goal]))
+        lattice_departure = route.departure
+    else:
+        if not seeds:
+            raise ValueError("flow_plan(own_seeds=False) needs seeds")
+        all_seeds = dict(seeds)
+        lattice_departure = departures[0]
     m = problem.n_waypoints + 2
     best, candidates = None, {}
     for name, W0 in all_seeds.items():
@@ -151,7 +161,7 @@ def flow_plan(
             objective=objective,
             speed=speed,
             energy=energy,
-            depart=route.departure if depart_window is not None else float(depart),
+            depart=lattice_departure if depart_window is not None else float(depart),
             depart_window=depart_window,
             settings=settings,
         )

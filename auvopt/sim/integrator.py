@@ -287,13 +287,18 @@ def _build_symbolic(
     dist_next = ca.norm_2(xm[0:3] - P1)
     is_last = k >= n_seg - 1
     switch = should_switch(x_e, seg_len, dist_next, R_acc, is_last)
-    if timed:  # the interval is the one the clock is in; the goal test on the true position
-        switch = ca.if_else(is_last, ca.norm_2(x[0:3] - P1) <= R_acc, t >= point(k + 1, Tn))
+    if timed:
+        # the interval is the one the clock is in; the goal is reached at the planned arrival
+        # time or later, with the true position within R_acc of it (a vehicle on time arrives
+        # when the plan does, not R_acc / speed before)
+        due = t >= point(k + 1, Tn)
+        near = ca.norm_2(x[0:3] - P1) <= R_acc
+        switch = ca.if_else(is_last, ca.logic_and(due, near), due)
     advance = ca.logic_and(switch, ca.logic_not(is_last))
     k_new = ca.if_else(advance, k + 1, k)
     # the goal is reached when the vehicle is (its true position, not the navigation estimate
     # that switches segments); without sensor noise the two are the same test
-    arrived = ca.norm_2(x[0:3] - P1) <= R_acc if sensor_noise or timed else switch
+    arrived = ca.norm_2(x[0:3] - P1) <= R_acc if sensor_noise and not timed else switch
     done_new = ca.logic_or(done, ca.logic_and(arrived, is_last))
     P0n = ca.if_else(advance, P1, P0)
     P1n = ca.if_else(advance, point(k + 2), P1)

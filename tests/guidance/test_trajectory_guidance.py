@@ -10,12 +10,11 @@ import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from auvopt.guidance.trajectory import reference_point, trajectory_setpoints
 from auvopt.planning.current import CurrentField
 from auvopt.planning.scenario import Scenario
-from auvopt.sim import TrackingSettings, simulate
+from auvopt.sim import simulate
 from auvopt.sim.simulate import WaypointsError
 
 U = 1.5
@@ -127,13 +126,6 @@ def _plan(s, n=64, T=400.0, depart=0.0):
     return t, sol.sol(t).T, np.tile(w, (n, 1)), sol
 
 
-def _arrival(truth, goal, t0, t1):
-    """When (s after the departure ``t0``) the plan comes within R_acc of its goal."""
-    R = TrackingSettings().R_acc
-    t = brentq(lambda tt: np.linalg.norm(truth.sol(tt) - goal) - R, t0, t1 - 1e-9)
-    return t - t0
-
-
 def test_a_trajectory_across_a_jet_twice_the_vehicle_speed_is_flown_in_time():
     s = _jet_scene()
     t, P, W, truth = _plan(s)
@@ -142,8 +134,9 @@ def test_a_trajectory_across_a_jet_twice_the_vehicle_speed_is_flown_in_time():
     s = dataclasses.replace(s, goal=tuple(P[-1]))
     rep = simulate(P, s, guidance="trajectory", reference=(t, W))
     assert rep.verified, rep.status
-    # it arrives (within R_acc of the goal) when the plan does, to 0.5 %
-    assert rep.time_to_goal == pytest.approx(_arrival(truth, P[-1], 0.0, 400.0), rel=5e-3)
+    # it arrives (within R_acc of the goal, from the planned arrival on) when the plan does
+    assert 400.0 - 0.05 <= rep.time_to_goal <= 400.0 * 1.005
+    assert np.linalg.norm(rep.states[-1, 0:3] - P[-1]) < 3.0
     # after the start-up (at rest, speeding up) the vehicle is where the plan is, when it is
     late = rep.t > 30.0
     err = np.linalg.norm(rep.states[late, 0:3] - truth.sol(rep.t[late]).T, axis=1)
@@ -166,7 +159,7 @@ def test_trajectory_flown_from_a_later_departure_in_an_unsteady_field():
     s = dataclasses.replace(s, goal=tuple(P[-1]))
     rep = simulate(P, s, guidance="trajectory", reference=(t, W), start_time=50.0)
     assert rep.verified, rep.status
-    assert rep.time_to_goal == pytest.approx(_arrival(truth, P[-1], 50.0, 450.0), rel=5e-3)
+    assert 400.0 - 0.05 <= rep.time_to_goal <= 400.0 * 1.005
     late = rep.t > 30.0
     err = np.linalg.norm(rep.states[late, 0:3] - truth.sol(50.0 + rep.t[late]).T, axis=1)
     assert err.max() < 3.0

@@ -83,6 +83,11 @@ class ZermeloSettings:
     """Solves, the box planes re-chosen from the previous solution between them."""
     max_iter: int = 400
     """IPOPT's iteration limit per solve."""
+    coarse_max_iter: int = 50
+    """IPOPT's iteration limit of the coarse solve (``coarsen``): where it converges it takes
+    a few dozen iterations (at most 18 on the flow benchmark's cases); in a gridded current
+    that varies on the scale of a coarse interval its iterates cycle to the limit instead,
+    and its last iterate only seeds the full count, after the initial path itself."""
     tol: float = 1e-8
     """IPOPT's tolerance."""
     acceptable_tol: float = 1e-3
@@ -109,7 +114,7 @@ class ZermeloSettings:
     are left out of the NLP (the exact check of the result still sees them)."""
 
     def __post_init__(self):
-        for name in ("n_intervals", "rounds", "max_iter", "coarsen"):
+        for name in ("n_intervals", "rounds", "max_iter", "coarse_max_iter", "coarsen"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"ZermeloSettings.{name} = {v!r}: must be an integer >= 1")
@@ -401,7 +406,15 @@ def zermelo_polish(
     coarse_failed = False
     if n_coarse < n:
         Pc, wc, Tc = _initial_guess(current, W0, n_coarse, speed, depart)
-        sol = nlp.solve(current_interpolant(current), n_coarse, Pc, wc, Tc, float(depart))
+        sol = nlp.solve(
+            current_interpolant(current),
+            n_coarse,
+            Pc,
+            wc,
+            Tc,
+            float(depart),
+            max_iter=settings.coarse_max_iter,
+        )
         coarse_failed = not (sol["finite"] and sol["success"])
         if not sol["finite"]:
             sol = None
@@ -517,7 +530,9 @@ class _Nlp:
     chord: float
     T_ref: float
 
-    def solve(self, vc, n, P0, w0, T0, t_dep0, mu_init: float = 0.1, project=False) -> dict:
+    def solve(
+        self, vc, n, P0, w0, T0, t_dep0, mu_init: float = 0.1, project=False, max_iter=None
+    ) -> dict:
         scenario, settings, speed, energy = self.scenario, self.settings, self.speed, self.energy
         L = max(self.chord, 1e-3)
         Ts = max(self.T_ref, 1e-6)
@@ -605,7 +620,7 @@ class _Nlp:
             {"print_time": False},
             {
                 "print_level": 0,
-                "max_iter": settings.max_iter,
+                "max_iter": settings.max_iter if max_iter is None else max_iter,
                 "tol": settings.tol,
                 "acceptable_tol": settings.acceptable_tol,
                 "acceptable_iter": 5,

@@ -271,8 +271,10 @@ def _f(v, fmt: str, none: str = "—") -> str:
 def format_table(result: dict) -> str:
     """The results as a Markdown table."""
     lines = [
-        f"`auvopt plan --objective time` (default planner, {result['n_evals']:,} evaluations, seed "
-        f"{result['seed']}), flown as `auvopt track` flies it. *trajectory* = the plan's "
+        f"`auvopt plan --objective time` (default planner, seed {result['seed']}: the flow stage "
+        f"first, the swarm on {result['n_evals']:,} evaluations only where the flow stage's "
+        "trajectory is unverified or its waypoints fail §4), flown as `auvopt track` flies it "
+        "(a trajectory in time, `--guidance trajectory`). *trajectory* = the plan's "
         "trajectory time over the optimum; *miss* = how far from the goal its controls end, "
         "integrated open loop through the analytic field (solve_ivp); *path* = its node polyline "
         "flown leg by leg through the analytic field, the vehicle crabbing onto each chord, over "

@@ -16,7 +16,7 @@ from auvopt.planning.flow_plan import flow_plan
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import Scenario, load_scenario
 from auvopt.planning.travel_time import travel_times
-from auvopt.planning.zermelo import zermelo_polish
+from auvopt.planning.zermelo import current_interpolant, zermelo_polish
 from auvopt.vehicle.energy import EnergyParams
 
 U = 1.5
@@ -490,3 +490,22 @@ def test_lattice_reaches_the_analytic_cone_of_a_strong_uniform_current():
     narrow = LatticeSettings(strong_radius=2)
     _, a16 = arrival_times(AUVPathProblem(s, objective="time"), speed=U, settings=narrow)
     assert np.sum(np.isfinite(a16)) < np.sum(np.isfinite(arrival)) / 4
+
+
+def test_bspline_current_is_casadis_own_interpolating_spline():
+    """The B-spline current from scipy's coefficients is the spline CasADi's interpolant fits
+    (a non-uniform 2D grid), and it interpolates the grid values."""
+    import casadi as ca
+
+    rng = np.random.default_rng(5)
+    axes = [np.linspace(0.0, 900.0, 19), np.sort(np.r_[0.0, rng.uniform(0, 400, 11), 400.0])]
+    values = rng.normal(size=(19, 13, 3))
+    own = current_interpolant(CurrentField("grid", ("x", "y"), tuple(axes), values))
+    assert own.name() == "v_c_bspline"
+    fitted = ca.interpolant("fit", "bspline", axes, np.moveaxis(values, -1, 0).ravel(order="F"))
+    P = np.column_stack([rng.uniform(0, 900, 50), rng.uniform(0, 400, 50), np.zeros(50)])
+    got = np.array([np.asarray(own(p, 0.0)).ravel() for p in P])
+    want = np.array([np.asarray(fitted(p[:2])).ravel() for p in P])
+    np.testing.assert_allclose(got, want, atol=1e-7)
+    node = np.asarray(own([axes[0][4], axes[1][7], 0.0], 0.0)).ravel()
+    np.testing.assert_allclose(node, values[4, 7], atol=1e-12)

@@ -1,4 +1,5 @@
-"""3D lookahead guidance (§7, the paper's Algorithm 1)."""
+"""Guidance: 3D lookahead (§7, the paper's Algorithm 1), ILOS (:mod:`auvopt.guidance.ilos`) and
+trajectory tracking in time (:mod:`auvopt.guidance.trajectory`)."""
 
 from auvopt.guidance.lookahead import (
     desired_rates,
@@ -8,12 +9,15 @@ from auvopt.guidance.lookahead import (
     should_switch,
     wrap,
 )
+from auvopt.guidance.trajectory import reference_point, trajectory_setpoints
 
 __all__ = [
     "desired_rates",
     "lookahead_angles",
     "path_frame_errors",
+    "reference_point",
     "segment_angles",
     "should_switch",
+    "trajectory_setpoints",
     "wrap",
 ]

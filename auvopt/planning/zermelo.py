@@ -63,6 +63,7 @@ __all__ = [
     "ZermeloSettings",
     "current_interpolant",
     "resample",
+    "water_velocity",
     "zermelo_polish",
 ]
 
@@ -83,6 +84,11 @@ class ZermeloSettings:
     """Solves, the box planes re-chosen from the previous solution between them."""
     max_iter: int = 400
     """IPOPT's iteration limit per solve."""
+    coarse_max_iter: int = 50
+    """IPOPT's iteration limit of the coarse solve (``coarsen``): where it converges it takes
+    a few dozen iterations (at most 18 on the flow benchmark's cases); in a gridded current
+    that varies on the scale of a coarse interval its iterates cycle to the limit instead,
+    and its last iterate only seeds the full count, after the initial path itself."""
     tol: float = 1e-8
     """IPOPT's tolerance."""
     acceptable_tol: float = 1e-3
@@ -109,7 +115,7 @@ class ZermeloSettings:
     are left out of the NLP (the exact check of the result still sees them)."""
 
     def __post_init__(self):
-        for name in ("n_intervals", "rounds", "max_iter", "coarsen"):
+        for name in ("n_intervals", "rounds", "max_iter", "coarse_max_iter", "coarsen"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"ZermeloSettings.{name} = {v!r}: must be an integer >= 1")
@@ -119,6 +125,14 @@ class ZermeloSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"ZermeloSettings.{name} = {v!r}: must be a number >= 0")
+
+
+def water_velocity(psi, theta, speed) -> np.ndarray:
+    """The water velocity ``w = u (cos ψ cos θ, sin ψ cos θ, −sin θ)`` (m/s, NED) per interval,
+    ``(n, 3)``, of headings ``psi``, pitches ``theta`` (rad), speeds ``speed`` (m/s), ``(n,)``."""
+    psi, theta, speed = (np.asarray(a, dtype=float).reshape(-1) for a in (psi, theta, speed))
+    c = np.cos(theta)
+    return speed[:, None] * np.column_stack((c * np.cos(psi), c * np.sin(psi), -np.sin(theta)))
 
 
 @dataclass(frozen=True)
@@ -143,6 +157,11 @@ class Trajectory:
     @property
     def departure(self) -> float:
         return float(self.t[0])
+
+    @property
+    def water_velocity(self) -> np.ndarray:
+        """The controls as water velocities (m/s, NED), ``(n, 3)`` (:func:`water_velocity`)."""
+        return water_velocity(self.psi, self.theta, self.speed)
 
     @property
     def duration(self) -> float:
@@ -211,12 +230,36 @@ def current_interpolant(current, name: str = "v_c", linear: bool = False) -> ca.
                 method = "bspline"
             if linear:
                 method = "linear"
-            lut = ca.interpolant(f"{name}_{current.digest}_{method}", method, axes, data)
+            lut_name = f"{name}_{current.digest}_{method}"
+            if method == "bspline":
+                lut = _interpolating_bspline(lut_name, axes, values)
+            else:
+                lut = ca.interpolant(lut_name, method, axes, data)
             v = lut(q)
     f = ca.Function(f"{name}_{method}", [p, t], [v], ["p", "t"], ["v_c"])
     if cache is not None:
         cache[key] = f
     return f
+
+
+def _interpolating_bspline(name: str, axes, values) -> ca.Function:
+    """The cubic tensor-product B-spline through ``values`` ``(*axis lengths, 3)`` on the grid
+    ``axes`` as a CasADi Function of the stacked coordinates.
+
+    The coefficients are solved axis by axis with scipy's ``make_interp_spline`` (not-a-knot
+    ends; a tensor-product interpolant separates into one banded solve per axis) and handed to
+    ``casadi.Function.bspline``: the spline that ``casadi.interpolant(..., "bspline", ...)``
+    fits, to its fitting tolerance (1e-10 relative on a 41 x 31 grid), in milliseconds rather
+    than the seconds that CasADi's own global fit takes."""
+    from scipy.interpolate import make_interp_spline
+
+    c = np.asarray(values, dtype=float)
+    knots = []
+    for i, a in enumerate(axes):
+        spline = make_interp_spline(a, c, k=3, axis=i)
+        c = spline.c
+        knots.append(np.asarray(spline.t, dtype=float).tolist())
+    return ca.Function.bspline(name, knots, c.ravel(order="C").tolist(), [3] * len(axes), 3)
 
 
 def _rk4_step(vc: ca.Function) -> ca.Function:
@@ -385,7 +428,15 @@ def zermelo_polish(
     coarse_failed = False
     if n_coarse < n:
         Pc, wc, Tc = _initial_guess(current, W0, n_coarse, speed, depart)
-        sol = nlp.solve(current_interpolant(current), n_coarse, Pc, wc, Tc, float(depart))
+        sol = nlp.solve(
+            current_interpolant(current),
+            n_coarse,
+            Pc,
+            wc,
+            Tc,
+            float(depart),
+            max_iter=settings.coarse_max_iter,
+        )
         coarse_failed = not (sol["finite"] and sol["success"])
         if not sol["finite"]:
             sol = None
@@ -501,7 +552,9 @@ class _Nlp:
     chord: float
     T_ref: float
 
-    def solve(self, vc, n, P0, w0, T0, t_dep0, mu_init: float = 0.1, project=False) -> dict:
+    def solve(
+        self, vc, n, P0, w0, T0, t_dep0, mu_init: float = 0.1, project=False, max_iter=None
+    ) -> dict:
         scenario, settings, speed, energy = self.scenario, self.settings, self.speed, self.energy
         L = max(self.chord, 1e-3)
         Ts = max(self.T_ref, 1e-6)
@@ -589,7 +642,7 @@ class _Nlp:
             {"print_time": False},
             {
                 "print_level": 0,
-                "max_iter": settings.max_iter,
+                "max_iter": settings.max_iter if max_iter is None else max_iter,
                 "tol": settings.tol,
                 "acceptable_tol": settings.acceptable_tol,
                 "acceptable_iter": 5,

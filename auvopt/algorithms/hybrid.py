@@ -48,6 +48,7 @@ from auvopt.planning.roadmap import (
     segment_check_evals,
 )
 from auvopt.planning.sampling import RoadmapSampling
+from auvopt.planning.switchback import switchback_starts
 
 __all__ = ["FIRST_PASS_TOL", "REFINE_TOL", "RESCUE_PLANNERS", "Hybrid", "line_starts"]
 
@@ -492,8 +493,13 @@ class Hybrid(Algorithm):
         k = self._round
         lines = line_starts(problem, self.line_starts * (k + 1))[self.line_starts * k :]
         spirals = helix_starts(problem, k)  # none unless the line is too steep for the limit
-        pool = np.concatenate([cands, routes, spirals, lines])
+        sources = self.routes + [problem.decode(x) for x in cands[:1]]
+        detours, work = switchback_starts(problem, sources, k)  # none unless a leg is too steep
+        self.evaluator.n_eval += work
+        self._ranking_evals += work
+        pool = np.concatenate([cands, routes, spirals, detours, lines])
         kinds = ["swarm"] * len(cands) + ["route"] * len(routes) + ["helix"] * len(spirals)
+        kinds += ["switchback"] * len(detours)
         kinds += ["line"] * len(lines)
         starts, kinds = self._affordable(pool, kinds)
         results, origin = [], []

@@ -11,8 +11,10 @@
    parts add up to the report's ``V``.
 2. **Is there a route at all** — the OMPL roadmap (:func:`auvopt.planning.roadmap.find_routes`)
    is asked for collision-free routes, to which the straight line and the path itself are added
-   when they are collision-free (:func:`~auvopt.planning.roadmap.segments_free`); none means
-   the goal may be sealed off.
+   when they are collision-free (:func:`~auvopt.planning.roadmap.segments_free`); none (with
+   the pitch limit nor without it) means the goal may be sealed off.  Routes found only without
+   the pitch limit come with how much horizontal run they lack for it
+   (:func:`~auvopt.planning.switchback.run_shortfall`).
 3. **How many waypoints would do** — each route is converted to ``n`` waypoints
    (:func:`~auvopt.planning.roadmap.route_to_x`) for ``n`` from the path's count up to
    ``max_waypoints`` and judged by the exact evaluation; from the smallest count whose
@@ -35,8 +37,9 @@ import numpy as np
 from auvopt.planning import distance, geometry, hazards
 from auvopt.planning.polish import polish
 from auvopt.planning.problem import AUVPathProblem
-from auvopt.planning.roadmap import RoadmapSettings, find_routes, route_to_x, segments_free
+from auvopt.planning.roadmap import RoadmapSettings, plan_routes, route_to_x, segments_free
 from auvopt.planning.scenario import Scenario
+from auvopt.planning.switchback import run_shortfall
 from auvopt.planning.travel_time import travel_times
 
 __all__ = ["Diagnosis", "Obstruction", "diagnose", "obstructions"]
@@ -105,6 +108,12 @@ class Diagnosis:
     path: np.ndarray | None = None
     """The feasible path ``(feasible_waypoints + 2, 3)`` (m, start and goal included) that
     question 3 found, or None: a start for another planner run or the path itself."""
+    run_shortfall: float | None = None
+    """When every known route breaks the pitch limit as it stands (the roadmap found none that
+    keeps it): the least horizontal run (m) a route lacks for ``max_pitch_deg``
+    (:func:`~auvopt.planning.switchback.run_shortfall`); None otherwise."""
+    max_pitch_deg: float | None = None
+    """The scene's pitch limit (deg), named in :meth:`line` with :attr:`run_shortfall`."""
 
     def line(self) -> str:
         """The one-line diagnosis printed by ``auvopt plan`` when the plan is infeasible."""
@@ -116,6 +125,14 @@ class Diagnosis:
             return head
         if self.routes == 0:
             tail = "no collision-free route found (OMPL roadmap): the goal may be sealed off"
+        elif self.feasible_waypoints is None and self.run_shortfall:
+            tail = (
+                f"{self.routes} collision-free route(s) known, but each needs at least "
+                f"{self.run_shortfall:.3g} m more horizontal run than max_pitch_deg = "
+                f"{self.max_pitch_deg:.4g} allows (a switchback or a longer detour), and none "
+                f"converts to a feasible path with {self.n_waypoints} to {self.max_waypoints} "
+                "waypoints"
+            )
         elif self.feasible_waypoints is None:
             tail = (
                 f"{self.routes} collision-free route(s) known, but none converts to a feasible "
@@ -143,6 +160,7 @@ class Diagnosis:
             "feasible_waypoints": self.feasible_waypoints,
             "max_waypoints": self.max_waypoints,
             "path": None if self.path is None else self.path.tolist(),
+            "run_shortfall": self.run_shortfall,
         }
 
 
@@ -260,7 +278,11 @@ def diagnose(
     parts = obstructions(problem, x)
     if not roadmap:
         return Diagnosis(n, V, parts, None, None, max_waypoints)
-    routes = find_routes(problem, settings or RoadmapSettings(routes=2))
+    result = plan_routes(problem, settings or RoadmapSettings(routes=2))
+    routes = result.routes
+    shortfall = None
+    if routes and not result.pitch_limited:  # the routes were planned without the pitch limit
+        shortfall = min(run_shortfall(r, scenario.max_pitch) for r in routes) or None
     # a sampling-based search can miss a route that is plain to see: the straight line, or the
     # planner's own path when only the angle limits fail it
     line = np.array([problem.start, problem.goal])
@@ -270,7 +292,8 @@ def diagnose(
     fits, path = None, None
     if routes:
         fits, path = _smallest_count(scenario, objective, routes, n, max_waypoints)
-    return Diagnosis(n, V, parts, len(routes), fits, max_waypoints, path)
+    pitch = math.degrees(scenario.max_pitch)
+    return Diagnosis(n, V, parts, len(routes), fits, max_waypoints, path, shortfall, pitch)
 
 
 def _converts(scenario, objective, routes, k: int, polished: bool) -> np.ndarray | None:

@@ -82,15 +82,17 @@ def switchback_waypoints(route, n: int, max_pitch: float, max_turn: float, slack
     the module docstring through the corners of ``route`` ``(k, 3)``, its spirals turning by
     ``senses[i]`` (+1 left, -1 right; one per too-steep segment, in order); None when no segment
     is too steep for ``slack * max_pitch``, the route has more segments than ``n + 1`` legs, or
-    the legs cannot give every too-steep segment a spiral within ``max_turn`` (rad)."""
+    the legs cannot give every too-steep segment a spiral within ``max_turn`` (rad).  Corners
+    dropped (step 2) may leave no too-steep segment: the rest is then split evenly."""
     P = np.asarray(route, float)
     slope = math.tan(slack * max_pitch)
     legs = n + 1
+    dropped = False
     while True:
         D = np.diff(P, axis=0)
         h = np.hypot(D[:, 0], D[:, 1])
         steep = np.abs(D[:, 2]) > slope * h
-        if not steep.any():
+        if not steep.any() and not dropped:
             return None
         m = np.ones(len(D), int)
         short = None  # a too-steep segment that no spiral within the spare legs fits
@@ -106,6 +108,7 @@ def switchback_waypoints(route, n: int, max_pitch: float, max_turn: float, slack
             return None
         i = len(D) - 1 if short is None else short  # drop an interior corner of that segment
         P = np.delete(P, i + 1 if i + 1 < len(P) - 1 else i, axis=0)
+        dropped = True
     run = np.maximum(h, np.abs(D[:, 2]) / slope)
     while m.sum() < legs:
         m[int(np.argmax(run / m))] += 1

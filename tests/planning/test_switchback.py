@@ -121,3 +121,15 @@ def test_no_switchback_starts_from_routes_within_the_limit():
 def test_default_planner_feasible_where_the_straight_descent_is_too_steep(seed):
     result = plan(deep_gap(), "hybrid", seed=seed)
     assert result.report.feasible
+
+
+def test_diagnosis_names_the_missing_run_not_a_sealed_goal():
+    from auvopt.planning.diagnose import Diagnosis
+
+    steep = Diagnosis(5, 0.02, (), 1, None, 13, None, 16.0, 20.0).line()
+    assert "16 m more horizontal run than max_pitch_deg = 20" in steep
+    assert "sealed" not in steep
+    sealed = Diagnosis(5, 0.02, (), 0, None, 13).line()
+    assert "the goal may be sealed off" in sealed
+    within = Diagnosis(5, 0.02, (), 2, None, 13).line()  # routes keep the limit: no run named
+    assert "horizontal run" not in within and "2 collision-free route(s)" in within

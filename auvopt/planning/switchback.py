@@ -10,7 +10,7 @@ module applies it to every too-steep leg of a polyline:
 1. the polyline is shortened (free straight segments, :func:`~auvopt.planning.roadmap.shorten`;
    exact checks, counted), so that its corners are the passages it must go through;
 2. its ``n + 1`` legs are shared among the polyline's segments: a segment whose
-   ``|dz| > tan(f theta_max) h`` (``f``: the pitch slack, ``helix.PITCH_SLACK``) gets the
+   ``|dz| > tan(f theta_max) h`` (``f``: the pitch slack, :data:`PITCH_SLACK`) gets the
    fewest legs whose spiral keeps the turn limit, then every spare leg goes to the segment whose
    legs are longest (its run ``max(h, |dz| / tan(f theta_max))`` over its legs); when a
    too-steep segment fits no spiral in the legs left (or the segments need more legs than
@@ -38,17 +38,24 @@ import numpy as np
 
 from auvopt.planning import geometry
 from auvopt.planning.feasibility import deb_rank
-from auvopt.planning.helix import PITCH_SLACK, helix_waypoints
+from auvopt.planning.helix import helix_waypoints
 from auvopt.planning.roadmap import segment_check_evals, shorten
 
 __all__ = [
     "MAX_COMBINATIONS",
+    "PITCH_SLACK",
     "STARTS",
     "run_shortfall",
     "switchback_starts",
     "switchback_waypoints",
 ]
 
+PITCH_SLACK = (0.97, 0.9, 0.75)
+"""Fractions ``f`` of the pitch limit the spirals' legs climb at, one per call index (a rescue
+round tries the next).  The first is close to the limit: a switchback needs only the run the
+route lacks, and a spiral much flatter than the limit is much longer than the path the polish
+should reach (measured on QA climbs: after a full polish, 0.97 gave both starts feasible and the
+shortest paths; 0.9 left one start infeasible on 3 of 4 routes)."""
 STARTS = 2
 """Switchback starts returned at most per call (the best by Deb's rules)."""
 MAX_COMBINATIONS = 16

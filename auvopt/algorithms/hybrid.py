@@ -10,7 +10,9 @@ converted routes to the polish's starts.  Then it runs the inner algorithm
 polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.polish` on the
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
 ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, on two spirals when
-the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), and on
+the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), on two
+switchbacks when a route or the swarm's best has a leg steeper than the limit
+(:func:`~auvopt.planning.switchback.switchback_starts`), and on
 ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (one NLP solve each, IPOPT tolerance
 :data:`FIRST_PASS_TOL`) — then refines the best of these by the exact §4 evaluation (tolerance
@@ -176,7 +178,7 @@ class Hybrid(Algorithm):
     round is exactly as before.  ``res.algorithm.stages`` lists every stage (round, stage
     ``roadmap``/``swarm``/``polish``, equivalent evaluations, wall time, the best result after
     it) and ``res.algorithm.data["found_by"]`` the stage and the kind of start (``swarm``,
-    ``route``, ``helix``, ``line``) of the returned path.
+    ``route``, ``helix``, ``switchback``, ``line``) of the returned path.
     """
 
     def __init__(

@@ -159,6 +159,7 @@ def test_a_never_feasible_scene_spends_the_budget_and_reports_its_stages():
         "swarm",
         "route",
         "helix",
+        "switchback",
         "line",
     )
 

@@ -133,3 +133,25 @@ def test_diagnosis_names_the_missing_run_not_a_sealed_goal():
     assert "the goal may be sealed off" in sealed
     within = Diagnosis(5, 0.02, (), 2, None, 13).line()  # routes keep the limit: no run named
     assert "horizontal run" not in within and "2 collision-free route(s)" in within
+
+
+def test_scenes_without_a_too_steep_leg_plan_as_without_switchbacks(monkeypatch):
+    """The starts apply only where a leg is too steep: on the shipped wall scene (routes within
+    the limit, a swarm best within it) the hybrid's path is the same with the source switched
+    off."""
+    import auvopt.algorithms.hybrid as hybrid
+    from auvopt.experiments.runner import Budget
+
+    budget = Budget(n_evals=6000)
+    with_starts = plan("wall", "hybrid", seed=3, budget=budget)
+    calls = []
+
+    def none(problem, routes, index=0):
+        calls.append(len(routes))
+        return np.empty((0, problem.n_var)), 0
+
+    monkeypatch.setattr(hybrid, "switchback_starts", none)
+    without = plan("wall", "hybrid", seed=3, budget=budget)
+    assert calls  # the stub was asked, so the hook is on this path
+    np.testing.assert_array_equal(with_starts.waypoints, without.waypoints)
+    assert with_starts.stages["found_by"]["start"] != "switchback"

@@ -81,8 +81,9 @@ CURVE_RESOLUTION = 0.002
 discrete motion validator; a curve is checked as the chain of its short chords)."""
 
 RELAXED_ITERATIONS = 16
-"""Factor on :attr:`RoadmapSettings.iterations` for the call without the pitch limit that follows
-a failed pitch-limited first call: that call is the evidence whether any route exists at all (a
+"""Factor on :attr:`RoadmapSettings.iterations` for a second call without the pitch limit, made
+when a failed pitch-limited first call is followed by a failed call without it at the usual
+iterations: that call is the evidence whether any route exists at all (a
 sealed goal, or a route the pitch limit forbids as it stands: the switchback starts of
 :mod:`auvopt.planning.switchback` start from it), and a narrow passage needs more samples than
 the default iterations give (its segment checks are counted like every other call's)."""
@@ -127,9 +128,9 @@ class RoadmapSettings:
         Whether a motion steeper than the scene's ``max_pitch_deg`` is invalid (default True:
         the routes then climb no steeper than the vehicle may, so a climb that needs most of the
         approach at the limit is planned, not repaired after the fact).  When no pitch-limited
-        route is found, one call plans without the limit, with :data:`RELAXED_ITERATIONS` times
-        the iterations (a route that the switchback starts, the conversion's repair and the
-        polish may still fit).
+        route is found, one call plans without the limit (and, if it fails too, one more with
+        :data:`RELAXED_ITERATIONS` times the iterations): a route that the switchback starts,
+        the conversion's repair and the polish may still fit.
     space
         One of :data:`SPACES`: ``"realvector"`` (default; straight motions, exact validity) or
         OMPL's Dubins-airplane spaces ``"owen"`` / ``"vana-owen"`` (3D curves with a turning
@@ -492,9 +493,12 @@ def plan_routes(problem, settings: RoadmapSettings | None = None) -> RoadmapResu
         calls += 1
         if raw is None and attempt == 0 and pitch:  # no route keeps the limit: plan without
             pitch = False
-            longer = replace(settings, iterations=RELAXED_ITERATIONS * settings.iterations)
-            raw = _plan_once(problem, extra, longer, settings.seed, pitch, counter)
+            raw = _plan_once(problem, extra, settings, settings.seed, pitch, counter)
             calls += 1
+            if raw is None:  # a narrow passage may need more samples: is there any route at all
+                longer = replace(settings, iterations=RELAXED_ITERATIONS * settings.iterations)
+                raw = _plan_once(problem, extra, longer, settings.seed, pitch, counter)
+                calls += 1
         if raw is None:
             break
         route = shorten(problem, raw, pitch=pitch, counter=counter)  # the real obstacles only

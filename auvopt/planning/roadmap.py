@@ -82,8 +82,9 @@ discrete motion validator; a curve is checked as the chain of its short chords).
 
 RELAXED_ITERATIONS = 16
 """Factor on :attr:`RoadmapSettings.iterations` for a second call without the pitch limit, made
-when a failed pitch-limited first call is followed by a failed call without it at the usual
-iterations: that call is the evidence whether any route exists at all (a
+when a failed pitch-limited first call is followed by a call without it that its iteration cap
+ended without a route (not its wall time or check budget: then more iterations would not run):
+that call is the evidence whether any route exists at all (a
 sealed goal, or a route the pitch limit forbids as it stands: the switchback starts of
 :mod:`auvopt.planning.switchback` start from it), and a narrow passage needs more samples than
 the default iterations give (its segment checks are counted like every other call's)."""
@@ -333,10 +334,17 @@ def _space(problem, settings: RoadmapSettings, pitch: bool):
 
 
 def _plan_once(
-    problem, extra, settings: RoadmapSettings, seed: int, pitch: bool, counter: list
+    problem,
+    extra,
+    settings: RoadmapSettings,
+    seed: int,
+    pitch: bool,
+    counter: list,
+    ended: list | None = None,
 ) -> np.ndarray | None:
     """One OMPL planner call; the route ``(k, 3)`` start..goal, or None.  Adds the segment checks
-    made to ``counter[0]``."""
+    made to ``counter[0]``; appends to ``ended`` (when given) whether the iteration cap, rather
+    than the wall time or the check budget, ended the call."""
     ob, og, ou = _ompl()
     space = _space(problem, settings, pitch)
     setup = og.SimpleSetup(space)
@@ -381,6 +389,8 @@ def _plan_once(
     try:
         ou.RNG.setSeed(int(seed) + 1)  # OMPL's seed must be > 0
         solved = setup.solve(ob.PlannerTerminationCondition(stop))
+        if ended is not None:
+            ended.append(calls[0] > settings.iterations)
         if not solved or not setup.haveExactSolutionPath():
             return None
         path = setup.getSolutionPath()
@@ -493,9 +503,10 @@ def plan_routes(problem, settings: RoadmapSettings | None = None) -> RoadmapResu
         calls += 1
         if raw is None and attempt == 0 and pitch:  # no route keeps the limit: plan without
             pitch = False
-            raw = _plan_once(problem, extra, settings, settings.seed, pitch, counter)
+            by_iterations: list[bool] = []
+            raw = _plan_once(problem, extra, settings, settings.seed, pitch, counter, by_iterations)
             calls += 1
-            if raw is None:  # a narrow passage may need more samples: is there any route at all
+            if raw is None and by_iterations[0]:  # a narrow passage may need more samples
                 longer = replace(settings, iterations=RELAXED_ITERATIONS * settings.iterations)
                 raw = _plan_once(problem, extra, longer, settings.seed, pitch, counter)
                 calls += 1

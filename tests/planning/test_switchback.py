@@ -155,3 +155,21 @@ def test_scenes_without_a_too_steep_leg_plan_as_without_switchbacks(monkeypatch)
     assert calls  # the stub was asked, so the hook is on this path
     np.testing.assert_array_equal(with_starts.waypoints, without.waypoints)
     assert with_starts.stages["found_by"]["start"] != "switchback"
+
+
+def test_relaxed_retry_only_when_the_iterations_ran_out():
+    """A sealed goal: the pitch-limited call and the call without the limit fail; the longer
+    retry runs when their iteration cap ended them, never after a wall-time cap (an OMPL peer's
+    endless iterations), so a time-capped search keeps its two calls."""
+    from helpers import box, scene_toml
+
+    from auvopt.planning.roadmap import RoadmapSettings, plan_routes
+
+    sealed = scene_toml(name="sealed", upper=(300, 300, 100), start=(20, 150, 50),
+                        goal=(250, 150, 50), waypoints=4, safety_margin=2.0,
+                        obstacles=[box((140, 0, 0), (160, 300, 100))])  # fmt: skip
+    problem = AUVPathProblem(Scenario.from_toml(sealed, "sealed.toml"))
+    by_iterations = plan_routes(problem, RoadmapSettings(iterations=200, time_limit=30.0))
+    assert by_iterations.routes == [] and by_iterations.calls == 3
+    by_time = plan_routes(problem, RoadmapSettings(iterations=2**62, time_limit=0.2))
+    assert by_time.routes == [] and by_time.calls == 2

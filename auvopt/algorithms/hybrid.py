@@ -10,7 +10,9 @@ converted routes to the polish's starts.  Then it runs the inner algorithm
 polish stage may need for its exact checks, then :func:`~auvopt.planning.polish.polish` on the
 best ``n_polish`` distinct solutions of the final population (for a swarm: the personal bests),
 ranked by Deb's rules (§5), on the best ``route_starts`` roadmap routes, on two spirals when
-the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), and on
+the line is steeper than the pitch limit (:func:`~auvopt.planning.helix.helix_starts`), on two
+switchbacks when a route or the swarm's best has a leg steeper than the limit
+(:func:`~auvopt.planning.switchback.switchback_starts`), and on
 ``line_starts`` deterministic starts near the straight
 line (:func:`line_starts`) — a cheap first pass (one NLP solve each, IPOPT tolerance
 :data:`FIRST_PASS_TOL`; a start repeated is polished once) — then refines the best of these
@@ -50,6 +52,7 @@ from auvopt.planning.roadmap import (
     segment_check_evals,
 )
 from auvopt.planning.sampling import RoadmapSampling
+from auvopt.planning.switchback import switchback_starts
 
 __all__ = ["FIRST_PASS_TOL", "REFINE_TOL", "RESCUE_PLANNERS", "Hybrid", "line_starts"]
 
@@ -194,7 +197,7 @@ class Hybrid(Algorithm):
     round is exactly as before.  ``res.algorithm.stages`` lists every stage (round, stage
     ``roadmap``/``swarm``/``polish``, equivalent evaluations, wall time, the best result after
     it) and ``res.algorithm.data["found_by"]`` the stage and the kind of start (``swarm``,
-    ``route``, ``helix``, ``line``) of the returned path.
+    ``route``, ``helix``, ``switchback``, ``line``) of the returned path.
     """
 
     def __init__(
@@ -523,8 +526,13 @@ class Hybrid(Algorithm):
         k = self._round
         lines = line_starts(problem, self.line_starts * (k + 1))[self.line_starts * k :]
         spirals = helix_starts(problem, k)  # none unless the line is too steep for the limit
-        pool = np.concatenate([cands, routes, spirals, lines])
+        sources = self.routes + [problem.decode(x) for x in cands[:1]]
+        detours, work = switchback_starts(problem, sources, k)  # none unless a leg is too steep
+        self.evaluator.n_eval += work
+        self._ranking_evals += work
+        pool = np.concatenate([cands, routes, spirals, detours, lines])
         kinds = ["swarm"] * len(cands) + ["route"] * len(routes) + ["helix"] * len(spirals)
+        kinds += ["switchback"] * len(detours)
         kinds += ["line"] * len(lines)
         pool, kinds = _distinct(pool, kinds)
         starts, kinds = self._affordable(pool, kinds)

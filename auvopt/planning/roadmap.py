@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -79,6 +79,15 @@ of a minimum turning radius and a bounded climb angle)."""
 CURVE_RESOLUTION = 0.002
 """Motion-check resolution of the curve spaces, as a fraction of the space's extent (OMPL's
 discrete motion validator; a curve is checked as the chain of its short chords)."""
+
+RELAXED_ITERATIONS = 16
+"""Factor on :attr:`RoadmapSettings.iterations` for a second call without the pitch limit, made
+when a failed pitch-limited first call is followed by a call without it that its iteration cap
+ended without a route (not its wall time or check budget: then more iterations would not run):
+that call is the evidence whether any route exists at all (a
+sealed goal, or a route the pitch limit forbids as it stands: the switchback starts of
+:mod:`auvopt.planning.switchback` start from it), and a narrow passage needs more samples than
+the default iterations give (its segment checks are counted like every other call's)."""
 
 _OMPL_CLASS = {
     "rrtconnect": "RRTConnect",
@@ -120,8 +129,9 @@ class RoadmapSettings:
         Whether a motion steeper than the scene's ``max_pitch_deg`` is invalid (default True:
         the routes then climb no steeper than the vehicle may, so a climb that needs most of the
         approach at the limit is planned, not repaired after the fact).  When no pitch-limited
-        route is found, one call plans without the limit (a route that the conversion's repair
-        and the polish may still fit).
+        route is found, one call plans without the limit (and, if it fails too, one more with
+        :data:`RELAXED_ITERATIONS` times the iterations): a route that the switchback starts,
+        the conversion's repair and the polish may still fit.
     space
         One of :data:`SPACES`: ``"realvector"`` (default; straight motions, exact validity) or
         OMPL's Dubins-airplane spaces ``"owen"`` / ``"vana-owen"`` (3D curves with a turning
@@ -324,10 +334,17 @@ def _space(problem, settings: RoadmapSettings, pitch: bool):
 
 
 def _plan_once(
-    problem, extra, settings: RoadmapSettings, seed: int, pitch: bool, counter: list
+    problem,
+    extra,
+    settings: RoadmapSettings,
+    seed: int,
+    pitch: bool,
+    counter: list,
+    ended: list | None = None,
 ) -> np.ndarray | None:
     """One OMPL planner call; the route ``(k, 3)`` start..goal, or None.  Adds the segment checks
-    made to ``counter[0]``."""
+    made to ``counter[0]``; appends to ``ended`` (when given) whether the iteration cap, rather
+    than the wall time or the check budget, ended the call."""
     ob, og, ou = _ompl()
     space = _space(problem, settings, pitch)
     setup = og.SimpleSetup(space)
@@ -372,6 +389,8 @@ def _plan_once(
     try:
         ou.RNG.setSeed(int(seed) + 1)  # OMPL's seed must be > 0
         solved = setup.solve(ob.PlannerTerminationCondition(stop))
+        if ended is not None:
+            ended.append(calls[0] > settings.iterations)
         if not solved or not setup.haveExactSolutionPath():
             return None
         path = setup.getSolutionPath()
@@ -484,8 +503,13 @@ def plan_routes(problem, settings: RoadmapSettings | None = None) -> RoadmapResu
         calls += 1
         if raw is None and attempt == 0 and pitch:  # no route keeps the limit: plan without
             pitch = False
-            raw = _plan_once(problem, extra, settings, settings.seed, pitch, counter)
+            by_iterations: list[bool] = []
+            raw = _plan_once(problem, extra, settings, settings.seed, pitch, counter, by_iterations)
             calls += 1
+            if raw is None and by_iterations[0]:  # a narrow passage may need more samples
+                longer = replace(settings, iterations=RELAXED_ITERATIONS * settings.iterations)
+                raw = _plan_once(problem, extra, longer, settings.seed, pitch, counter)
+                calls += 1
         if raw is None:
             break
         route = shorten(problem, raw, pitch=pitch, counter=counter)  # the real obstacles only

@@ -26,6 +26,7 @@ from __future__ import annotations
 import base64
 import binascii
 import hashlib
+import json
 import os
 import re
 import tempfile
@@ -170,7 +171,7 @@ def scenario_from_document(data: dict, path: str | Path):
     path = Path(path)
     text = data.get("scenario_toml")
     if not isinstance(text, str):
-        shown = repr(text)[:60]
+        shown = json.dumps(text)[:60]  # as the JSON file spells it
         raise InputError(f"{path}: scenario_toml = {shown}: must be a string of TOML text")
     files = materialize_data_files(data.get("data_files"), str(path), path.resolve().parent)
     return Scenario.from_toml(text, source=f"{path}:scenario_toml", files=files)

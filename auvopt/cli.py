@@ -318,8 +318,12 @@ def cmd_track(args) -> int:
     if planned is not None:  # a time-/energy-optimal plan: fly its trajectory from its departure
         W = planned["p"]
     reference = None if planned is None else planned["reference"]
-    # a trajectory with its times is flown in time; one without, along its nodes with ILOS
-    default = "lookahead" if planned is None else ("ilos" if reference is None else "trajectory")
+    # a trajectory with its times is flown in time; one without, along its nodes with ILOS; a
+    # path in a current with ILOS too (the lookahead law keeps a standing offset in a current)
+    if planned is None:
+        default = "lookahead" if scenario.current is None else "ilos"
+    else:
+        default = "ilos" if reference is None else "trajectory"
     guidance = args.guidance or default
     if guidance == "trajectory" and reference is None:
         raise BadInputError(f"{args.plan}: --guidance trajectory needs a plan with a trajectory")
@@ -810,9 +814,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--guidance",
         choices=("lookahead", "ilos", "trajectory"),
         default=None,
-        help="guidance law: the paper's lookahead (default), integral LOS, or trajectory (the "
-        "default for a time/energy plan's trajectory: flown in time, the planned position at the "
-        "planned time, in the current it was planned for)",
+        help="guidance law: the paper's lookahead (the default in still water), integral LOS "
+        "(the default in a current, whose drift it integrates out), or trajectory (the default "
+        "for a time/energy plan's trajectory: flown in time, the planned position at the planned "
+        "time, in the current it was planned for)",
     )
     _add_vehicle(p)
     p.set_defaults(func=cmd_track)

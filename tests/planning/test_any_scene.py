@@ -396,16 +396,17 @@ def test_obstructions_are_the_parts_of_v_by_hand():
 # --- the harbour scene ------------------------------------------------------------------------
 def test_the_harbour_scene_plans_tracks_and_is_verified(tmp_path):
     """Three spheres, two quays, a flat 70 m seabed, both margins and a tidal current (the
-    scene that crashed the polish): planned by the default planner, then tracked with ILOS (the
-    guidance law for a current, docs/guide/currents.md) and verified."""
+    scene that crashed the polish): planned by the default planner, then tracked as a newcomer
+    runs it (no --guidance: ILOS, the default in a current, docs/guide/currents.md) and
+    verified."""
     rc, out, err = _run("plan", DATA / "harbour.toml", "--no-figures", "--out", tmp_path)
     assert rc == 0, err
     plan_json = json.loads((tmp_path / "plan.json").read_text())
     assert plan_json["feasible"] and plan_json["report"]["V"] == 0.0
-    rc, out, err = _run("track", tmp_path / "plan.json", "--guidance", "ilos", "--no-figures")
+    rc, out, err = _run("track", tmp_path / "plan.json", "--no-figures")
     assert rc == 0, out + err
     track = json.loads((tmp_path / "track.json").read_text())
-    assert track["verified"] is True
+    assert track["verified"] is True and track["settings"]["guidance"] == "ilos"
     assert "goal reached" in out and "verified yes" in out
 
 

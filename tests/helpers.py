@@ -48,14 +48,20 @@ def docs_hooks():
     return docs_hooks
 
 
-def polyline_angles(P: np.ndarray) -> tuple[float, float]:
-    """Largest heading change and largest |pitch| (degrees) of the polyline ``P``, computed
-    here from its legs' directions (independent of auvopt)."""
+def legs(P: np.ndarray):
+    """Horizontal leg lengths, pitch angles (rad, unsigned) and signed turns (rad) of the
+    polyline ``P``, computed here from its legs' directions (independent of auvopt)."""
     d = np.diff(P, axis=0)
+    h = np.hypot(d[:, 0], d[:, 1])
     psi = np.arctan2(d[:, 1], d[:, 0])
-    theta = np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1]))
-    turn = np.abs((np.diff(psi) + np.pi) % (2 * np.pi) - np.pi)
-    return math.degrees(turn.max()), math.degrees(np.abs(theta).max())
+    turn = (np.diff(psi) + np.pi) % (2 * np.pi) - np.pi
+    return h, np.arctan2(np.abs(d[:, 2]), h), turn
+
+
+def polyline_angles(P: np.ndarray) -> tuple[float, float]:
+    """Largest heading change and largest |pitch| (degrees) of the polyline ``P`` (:func:`legs`)."""
+    _, pitch, turn = legs(P)
+    return math.degrees(np.abs(turn).max()), math.degrees(pitch.max())
 
 
 def toml_text(doc: dict) -> str:

@@ -8,20 +8,12 @@ import math
 
 import numpy as np
 import pytest
+from helpers import legs
 
 from auvopt.experiments.runner import Budget, plan
 from auvopt.planning.helix import PITCH_SLACK, helix_starts, helix_waypoints
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import Scenario
-
-
-def legs(P: np.ndarray):
-    """Horizontal leg lengths, pitch angles (rad) and signed turns (rad) of a polyline."""
-    d = np.diff(P, axis=0)
-    h = np.hypot(d[:, 0], d[:, 1])
-    psi = np.arctan2(d[:, 1], d[:, 0])
-    turn = (np.diff(psi) + np.pi) % (2 * np.pi) - np.pi
-    return h, np.arctan2(np.abs(d[:, 2]), h), turn
 
 
 def vertical(n: int = 9, pitch_deg: float = 30.0, **extra) -> Scenario:

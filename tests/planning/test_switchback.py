@@ -8,21 +8,13 @@ import math
 
 import numpy as np
 import pytest
+from helpers import legs
 
 from auvopt.experiments.runner import plan
 from auvopt.planning.polish import polish
 from auvopt.planning.problem import AUVPathProblem
 from auvopt.planning.scenario import Box, Scenario
 from auvopt.planning.switchback import run_shortfall, switchback_starts, switchback_waypoints
-
-
-def legs(P: np.ndarray):
-    """Horizontal leg lengths, pitch angles (rad, unsigned) and signed turns (rad) of a polyline."""
-    d = np.diff(P, axis=0)
-    h = np.hypot(d[:, 0], d[:, 1])
-    psi = np.arctan2(d[:, 1], d[:, 0])
-    turn = (np.diff(psi) + np.pi) % (2 * np.pi) - np.pi
-    return h, np.arctan2(np.abs(d[:, 2]), h), turn
 
 
 def test_run_shortfall_hand_cases():
